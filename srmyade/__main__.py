@@ -1,0 +1,3 @@
+from srmyade.cli import main
+
+raise SystemExit(main())

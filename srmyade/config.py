@@ -1,0 +1,577 @@
+"""Typed configuration: presets, user overrides, validation with clear messages.
+
+A configuration is a tree of frozen-free dataclasses. It is loaded from the
+``paper`` preset (every number of Zhang et al. 2021), optionally overlaid by
+another preset (``demo``) and by a user YAML file. Every key is checked once at
+load: unknown keys, wrong types and out-of-range values raise
+:class:`ConfigError` naming the dotted key and what is allowed.
+
+Units are in the key names (``_mm``, ``_kpa``, ``_mpa``, ``_deg``...); the stage
+functions receive SI values converted at their boundary.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import hashlib
+import json
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "Config",
+    "load_config",
+    "load_preset_dict",
+    "config_to_dict",
+    "config_hash",
+    "PRESETS",
+]
+
+PRESETS = ("paper", "demo")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, of the wrong type, or out of range."""
+
+
+def _rng(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+         hi_open: bool = False, choices: tuple | None = None) -> dict:
+    """Field metadata: allowed range (closed unless ``*_open``) or choices."""
+    return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "choices": choices}
+
+
+def f(default: Any = dataclasses.MISSING, *, lo=None, hi=None, lo_open=False, hi_open=False,
+      choices=None, doc: str = ""):
+    """Declare a config field with a range check and a one-line description."""
+    meta = _rng(lo, hi, lo_open=lo_open, hi_open=hi_open, choices=choices)
+    meta["doc"] = doc
+    if isinstance(default, (list, dict)):
+        d = copy.deepcopy(default)
+        return field(default_factory=lambda: copy.deepcopy(d), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+# --------------------------------------------------------------------------- sections
+@dataclass
+class BoxConfig:
+    diameter_mm: float = f(560.0, lo=0, lo_open=True, doc="inner diameter of the cylindrical shear box")
+    height_mm: float = f(400.0, lo=0, lo_open=True, doc="height of the sample in the box")
+    split_height_mm: float | None = f(None, lo=0, lo_open=True,
+                                      doc="height of the ring split above the floor; default mid-height")
+    ring_gap_mm: float = f(0.0, lo=0, doc="vertical gap between the rings (0: closed by flanges)")
+
+
+@dataclass
+class CTConfig:
+    scan: str | None = f(None, doc="path of a CT scan (TIFF stack, slice folder, .npy, raw+json); null: none")
+    voxel_size_mm: list[float] | None = f(None, doc="voxel size Z Y X in mm when the scan has no metadata")
+    median_size: int = f(3, lo=1, hi=15, doc="edge of the 3D median filter in voxels (odd)")
+    threshold: float | None = f(None, doc="grey-level threshold; null: Otsu")
+    min_block_size_mm: float = f(10.0, lo=0, doc="d_thr: particles smaller than this are matrix (paper 10 mm)")
+    min_fracture_voxels: int = f(8, lo=1, doc="smallest fracture kept, in voxels")
+    min_fracture_size_mm: float = f(0.8, lo=0, doc="smallest fracture kept (paper: 0.8 mm)")
+    watershed_min_distance_mm: float = f(5.0, lo=0, lo_open=True,
+                                         doc="minimum distance between watershed seeds")
+    remove_container: bool = f(True, doc="remove the PVC pipe / container ring touching the volume border")
+    foam_max_fraction: float = f(0.5, lo=0, hi=1, doc="grey level below threshold*this is foam/air")
+    smooth_iterations: int = f(0, lo=0, hi=100, doc="Taubin smoothing iterations on meshes")
+    decimate_faces: int | None = f(None, lo=100, doc="decimate meshes to about this many faces; null: no")
+
+
+@dataclass
+class MorphologyConfig:
+    form_threshold: float = f(2.0 / 3.0, lo=0, hi=1, lo_open=True, doc="EI/FI limit of the form classes (2/3)")
+    roundness_neighbourhood: float = f(0.1, lo=0, hi=1, lo_open=True,
+                                       doc="curvature fitting radius as a fraction of r_ins")
+
+
+@dataclass
+class SHConfig:
+    degree: int = f(25, lo=0, hi=200, doc="SH degree n of fits and generation (paper 25)")
+    library: str = f("builtin:vcctl", doc="library.npz path, or builtin:vcctl (shipped NIST/VCCTL aggregates)")
+    reconstruction_lmax: int | None = f(None, lo=1, doc="grid degree for reconstruction; null: 2*degree")
+    degree_study_degrees: list[int] = f(list(range(1, 31)), doc="degrees of the Fig. 10 study")
+    error_limits_pct: dict[str, float] = f({"EI": 5.0, "FI": 5.0, "Sp": 5.0, "R": 10.0},
+                                           doc="degree-study error limits (paper 5/5/5/10 %)")
+
+
+@dataclass
+class Band:
+    """Linear band  slope_low*D + icpt_low <= y <= slope_high*D + icpt_high (D in mm)."""
+    slope_low: float = f(0.0)
+    icpt_low: float = f(0.0)
+    slope_high: float = f(0.0)
+    icpt_high: float = f(1.0)
+
+
+@dataclass
+class BoundsConfig:
+    la_over_D: list[float] = f([1.0, 2.0], doc="Eq. 1: D <= la <= 2D")
+    lc_over_D: list[float] = f([0.4, 1.0], doc="Eq. 1: 0.4D <= lc <= D")
+    sphericity: Band = field(default_factory=lambda: Band(-0.0006, 0.730, -0.0014, 0.984))
+    roundness: Band = field(default_factory=lambda: Band(-0.00315, 0.489, -0.0039, 0.885))
+    use_sphericity: bool = f(True, doc="check Eq. 3")
+    use_roundness: bool = f(True, doc="check Eq. 6 (roundness is the costliest descriptor)")
+    fit_from_library: bool = f(False, doc="fit the bands to the library instead of the paper's")
+
+
+@dataclass
+class GradationClass:
+    d_min_mm: float = f(10.0, lo=0, lo_open=True)
+    d_max_mm: float = f(20.0, lo=0, lo_open=True)
+    vbp_pct: float = f(3.1, lo=0, hi=100, doc="volume of the class in % of the box volume")
+    count: int | None = f(None, lo=0, doc="paper's block count of the class (fits the size law)")
+
+
+@dataclass
+class GenerationConfig:
+    n_per_draw: int = f(2, lo=1, doc="N library blocks combined per candidate (Eq. 16)")
+    dirichlet_alpha: float = f(1.0, lo=0, lo_open=True, doc="concentration of the Dirichlet weights")
+    max_candidates_per_block: int = f(200, lo=1, doc="give up after this many rejected candidates in a row")
+    grid_lmax: int = f(30, lo=4, doc="synthesis grid degree for candidate descriptors")
+    gradation: list[GradationClass] = field(default_factory=lambda: [
+        GradationClass(10.0, 20.0, 3.1, 3100), GradationClass(20.0, 40.0, 12.5, 702),
+        GradationClass(40.0, 60.0, 14.4, 198), GradationClass(60.0, 80.0, 10.0, 85)])
+    size_law: str = f("power", choices=("power", "uniform"), doc="within-class law of D")
+    jobs: int = f(2, lo=1, doc="worker processes")
+
+
+@dataclass
+class AmplitudeGaussian:
+    """F = y0 + A * N(mu, sigma^2) on [lo, hi]  (Eqs. 7, 10, 11 with sqrt(2 pi) sigma)."""
+    y0: float = f(0.0)
+    A: float = f(1.0)
+    mu: float = f(0.0)
+    sigma: float = f(1.0, lo=0, lo_open=True)
+    lo: float = f(0.0)
+    hi: float = f(1.0)
+
+
+@dataclass
+class LinearBand:
+    """a_low*x + b_low <= y <= a_high*x + b_high on the range [lo, hi]."""
+    lo: float = f(0.0)
+    hi: float = f(1.0)
+    a_low: float = f(0.0)
+    b_low: float = f(0.0)
+    a_high: float = f(1.0)
+    b_high: float = f(0.0)
+
+
+@dataclass
+class FractureConfig:
+    enabled: bool = f(True)
+    block_size_range_mm: list[float] = f([40.0, 80.0], doc="only blocks with D in this range get fractures")
+    frequency_per_mm3: float = f(1e-4, lo=0, doc="Eq. 18: N_f = round(V * 1e-4 mm^-3)")
+    lfa: AmplitudeGaussian = field(default_factory=lambda: AmplitudeGaussian(6.1, 228.1, 5.2, 1.5, 2.0, 16.0))
+    lfb: LinearBand = field(default_factory=lambda: LinearBand(1.5, 12.0, 0.74, -4.88, 0.66, 2.98))
+    lfc: LinearBand = field(default_factory=lambda: LinearBand(0.7, 8.0, 0.19, -0.44, 0.56, 0.74))
+    theta: AmplitudeGaussian = field(default_factory=lambda: AmplitudeGaussian(26.8, -1441.5, 70.2, 22.7, 0.0, 180.0))
+    gamma: AmplitudeGaussian = field(default_factory=lambda: AmplitudeGaussian(15.6, 575.3, 53.0, 15.3, 0.0, 180.0))
+    max_placement_tries: int = f(200, lo=1, doc="redraws of a fracture position cutting the block surface")
+    paper_fracture_ball_radius_mm: list[float] = f([0.1, 0.15],
+                                                   doc="paper's fracture filler balls (not needed here: voids are geometric)")
+
+
+@dataclass
+class BlockBallsConfig:
+    rmax_over_D: float = f(0.05, lo=0, hi=0.5, lo_open=True, doc="r_max = D/20 (paper: 10x smaller than the block radius)")
+    rmin_over_rmax: float = f(0.6, lo=0, hi=1, lo_open=True, doc="r_min / r_max")
+    porosity: float = f(0.35, lo=0, hi=1, lo_open=True, hi_open=True, doc="porosity of the ball cluster (paper 0.35)")
+    bond_gap_over_r: float = f(0.05, lo=0, doc="bond balls of one block whose gap < this * r_min")
+    max_overlap_over_r: float = f(0.01, lo=0, doc="allowed ball overlap / smaller radius")
+    jobs: int = f(2, lo=1)
+
+
+@dataclass
+class SoilConfig:
+    radius_mm: list[float] = f([4.8, 5.0], doc="soil ball radii (paper 4.8-5.0 mm)")
+    target_porosity: float = f(0.38, lo=0, hi=1, lo_open=True, hi_open=True, doc="sample porosity (paper 0.38)")
+    overlap_thresholds_pct: list[float] = f([10, 20, 30, 40, 50, 60, 70, 75, 80, 90],
+                                            doc="O_i thresholds scanned (Fig. 13b)")
+    paper_threshold_pct: float = f(75.0, lo=0, hi=100, doc="threshold the paper found (75 %)")
+
+
+@dataclass
+class SampleConfig:
+    vbp_pct: float = f(40.0, lo=0, hi=100, lo_open=True, hi_open=True, doc="volumetric block proportion (paper 40 %)")
+    placement: str = f("random", choices=("random", "column"), doc="block placement scheme")
+    max_placement_tries: int = f(2000, lo=1)
+    balance: bool = f(True, doc="YADE relaxation of the assembly")
+    balance_max_iter: int = f(20000, lo=0)
+    balance_unbalanced_force: float = f(0.05, lo=0, lo_open=True)
+
+
+@dataclass
+class Material:
+    density_kg_m3: float = f(2500.0, lo=0, lo_open=True)
+    damping: float = f(0.2, lo=0, hi=1, hi_open=True)
+    young_mpa: float = f(110.0, lo=0, lo_open=True, doc="PFC linear contact modulus E*")
+    poisson: float = f(0.5, lo=0, lo_open=True, doc="Table 3 'Poisson's ratio' (read as ks/kn, see docs)")
+    friction: float = f(0.65, lo=0)
+    rolling: float = f(0.0, lo=0, doc="rolling resistance coefficient mu_r")
+    bond_tensile_mpa: float = f(0.0, lo=0)
+    bond_shear_mpa: float = f(0.0, lo=0)
+
+
+@dataclass
+class MaterialsConfig:
+    soil: Material = field(default_factory=lambda: Material(1850.0, 0.2, 10.0, 0.5, 0.5, 0.05))
+    block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.0, 1.5, 1.5))
+    soil_block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.10))
+    clump: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.10))
+    wall_young_mpa: float = f(1e6, lo=0, lo_open=True)
+    wall_friction: float = f(0.0, lo=0, doc="box wall friction (smooth walls)")
+
+
+@dataclass
+class DSTConfig:
+    normal_stresses_kpa: list[float] = f([100.0, 200.0, 300.0, 400.0, 500.0])
+    variants: list[str] = f(["fractured", "intact", "unbreakable"])
+    shear_strain: float = f(0.10, lo=0, hi=1, lo_open=True, doc="10 % shear strain = 56 mm in the paper box")
+    lab_rate_mm_s: float = f(0.1, lo=0, lo_open=True, doc="laboratory shear rate (too slow for DEM)")
+    inertial_number: float = f(1e-3, lo=0, lo_open=True, doc="target inertial number of shearing")
+    shear_velocity_m_s: float | None = f(None, lo=0, lo_open=True, doc="override the velocity from I")
+    timestep_safety: float = f(0.5, lo=0, lo_open=True, doc="dt = this * critical time step")
+    servo_gain: float = f(0.5, lo=0, lo_open=True)
+    stress_tolerance: float = f(0.02, lo=0, lo_open=True, doc="servo band during shear (+-2 %)")
+    consolidation_unbalanced: float = f(0.02, lo=0, lo_open=True)
+    record_interval_mm: float = f(0.5, lo=0, lo_open=True)
+    rotation_snapshots_mm: list[float] = f([], doc="shear displacements with particle rotations written")
+    checkpoint_minutes: float = f(10.0, lo=0, lo_open=True)
+    vtk: bool = f(False, doc="write VTK snapshots")
+    jobs: int = f(1, lo=1, doc="DST runs in parallel")
+    threads: int = f(2, lo=1, doc="yade -j per run")
+    timeout_s: float | None = f(None, lo=0, lo_open=True)
+
+
+@dataclass
+class PaperReference:
+    """Numbers of the paper used for comparison only."""
+    soil_dem_cohesion_kpa: float = f(21.4)
+    soil_dem_friction_deg: float = f(29.6)
+    soil_lab_cohesion_kpa: float = f(20.8)
+    soil_lab_friction_deg: float = f(29.6)
+    n_blocks: int = f(4085)
+    n_fractures: int = f(2335)
+    soil_dst_balls: int = f(78000)
+    block_ucs_mpa: list[float] = f([4.3, 1.5], doc="UCS mean and spread of the shale")
+    block_dry_density_g_cm3: float = f(1.577)
+    block_specific_gravity: float = f(2.902)
+    block_porosity_pct: float = f(36.5)
+    ct_voxel_size_mm: list[float] = f([0.6, 0.45, 0.45], doc="Z Y X of the paper's scans")
+    ct_pipe_diameter_mm: float = f(145.0)
+    ct_pipe_height_mm: float = f(285.0)
+    ucs_block_D_mm: float = f(64.0)
+    ucs_rate_mm_s: float = f(0.002)
+    band_thickness_mm: list[float] = f([9.8, 13.2], doc="localisation band at points B and C")
+    sh_degree: int = f(25)
+
+
+@dataclass
+class Config:
+    name: str = f("paper")
+    seed: int = f(20210001, lo=0)
+    box: BoxConfig = field(default_factory=BoxConfig)
+    ct: CTConfig = field(default_factory=CTConfig)
+    morphology: MorphologyConfig = field(default_factory=MorphologyConfig)
+    sh: SHConfig = field(default_factory=SHConfig)
+    bounds: BoundsConfig = field(default_factory=BoundsConfig)
+    generation: GenerationConfig = field(default_factory=GenerationConfig)
+    fractures: FractureConfig = field(default_factory=FractureConfig)
+    block_balls: BlockBallsConfig = field(default_factory=BlockBallsConfig)
+    soil: SoilConfig = field(default_factory=SoilConfig)
+    sample: SampleConfig = field(default_factory=SampleConfig)
+    materials: MaterialsConfig = field(default_factory=MaterialsConfig)
+    dst: DSTConfig = field(default_factory=DSTConfig)
+    paper: PaperReference = field(default_factory=PaperReference)
+
+    @property
+    def split_height_mm(self) -> float:
+        """Height of the ring split (mid-height unless given)."""
+        b = self.box
+        return b.split_height_mm if b.split_height_mm is not None else 0.5 * b.height_mm
+
+    @property
+    def shear_displacement_mm(self) -> float:
+        """Total shear displacement: shear strain times the box diameter (56 mm for the paper)."""
+        return self.dst.shear_strain * self.box.diameter_mm
+
+
+VARIANTS = ("fractured", "intact", "unbreakable", "soil")
+
+
+# --------------------------------------------------------------------------- building
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _check_range(key: str, value: float, meta: dict) -> None:
+    if value is None:
+        return
+    choices = meta.get("choices")
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{key} = {value!r}: must be one of {', '.join(map(str, choices))}")
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"{key} = {value!r}: must be a finite number")
+    if lo is not None and (value < lo or (meta.get("lo_open") and value == lo)):
+        op = ">" if meta.get("lo_open") else ">="
+        rng = f"{op} {lo}" + (f" and {'<' if meta.get('hi_open') else '<='} {hi}" if hi is not None else "")
+        raise ConfigError(f"{key} = {value!r}: must be {rng}")
+    if hi is not None and (value > hi or (meta.get("hi_open") and value == hi)):
+        op = "<" if meta.get("hi_open") else "<="
+        rng = (f"{'>' if meta.get('lo_open') else '>='} {lo} and " if lo is not None else "") + f"{op} {hi}"
+        raise ConfigError(f"{key} = {value!r}: must be {rng}")
+
+
+def _coerce(key: str, tp: Any, value: Any, meta: dict) -> Any:
+    """Check ``value`` against the annotation ``tp``; build nested dataclasses."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None:
+            if type(None) in args:
+                return None
+            raise ConfigError(f"{key}: must not be null")
+        last: ConfigError | None = None
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _coerce(key, a, value, meta)
+            except ConfigError as exc:
+                last = exc
+        raise last if last else ConfigError(f"{key}: bad value {value!r}")
+    if dataclasses.is_dataclass(tp):
+        if isinstance(value, tp):
+            value = dataclasses.asdict(value)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key}: must be a mapping of {_type_name(tp)} fields, got {value!r}")
+        return _build(tp, value, key)
+    if origin is list:
+        (item_tp,) = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key} = {value!r}: must be a list")
+        item_meta = {k: v for k, v in meta.items() if k != "choices"}
+        return [_coerce(f"{key}[{i}]", item_tp, v, item_meta) for i, v in enumerate(value)]
+    if origin is dict:
+        ktp, vtp = typing.get_args(tp)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key} = {value!r}: must be a mapping")
+        return {str(k): _coerce(f"{key}.{k}", vtp, v, {}) for k, v in value.items()}
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key} = {value!r}: must be true or false")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not (isinstance(value, int) or
+                                           (isinstance(value, float) and value.is_integer())):
+            raise ConfigError(f"{key} = {value!r}: must be an integer")
+        value = int(value)
+    elif tp is float:
+        if isinstance(value, str):  # YAML 1.1 reads "1.0e6" (no exponent sign) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key} = {value!r}: must be a number")
+        value = float(value)
+    elif tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key} = {value!r}: must be a string")
+    _check_range(key, value, meta)
+    return value
+
+
+def _build(cls: type, data: dict, prefix: str = "") -> Any:
+    hints = typing.get_type_hints(cls)
+    fields = {fl.name: fl for fl in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        where = prefix or "top level"
+        raise ConfigError(f"unknown key {prefix + '.' if prefix else ''}{unknown[0]} in {where}; "
+                          f"allowed: {', '.join(sorted(fields))}")
+    kwargs = {}
+    for name, fl in fields.items():
+        key = f"{prefix}.{name}" if prefix else name
+        if name in data:
+            kwargs[name] = _coerce(key, hints[name], data[name], dict(fl.metadata))
+        else:
+            default = (fl.default_factory() if fl.default_factory is not dataclasses.MISSING
+                       else fl.default)
+            kwargs[name] = _coerce(key, hints[name], default, dict(fl.metadata)) \
+                if dataclasses.is_dataclass(default) else default
+    obj = cls(**kwargs)
+    _cross_check(obj, prefix)
+    return obj
+
+
+def _pair(key: str, v: list[float] | None, positive: bool = True) -> None:
+    if v is None:
+        return
+    if len(v) != 2:
+        raise ConfigError(f"{key} = {v}: must be a pair [low, high]")
+    if v[0] > v[1]:
+        raise ConfigError(f"{key} = {v}: low must not exceed high")
+    if positive and v[0] <= 0:
+        raise ConfigError(f"{key} = {v}: values must be > 0")
+
+
+def _cross_check(obj: Any, prefix: str) -> None:
+    """Checks that involve more than one field of a section."""
+    p = (prefix + ".") if prefix else ""
+    if isinstance(obj, BoxConfig):
+        if obj.split_height_mm is not None and obj.split_height_mm >= obj.height_mm:
+            raise ConfigError(f"{p}split_height_mm = {obj.split_height_mm}: must be < height_mm "
+                              f"({obj.height_mm})")
+    elif isinstance(obj, CTConfig):
+        if obj.voxel_size_mm is not None:
+            if len(obj.voxel_size_mm) != 3 or min(obj.voxel_size_mm) <= 0:
+                raise ConfigError(f"{p}voxel_size_mm = {obj.voxel_size_mm}: must be three sizes "
+                                  "Z Y X in mm, each > 0")
+        if obj.median_size % 2 == 0:
+            raise ConfigError(f"{p}median_size = {obj.median_size}: must be odd")
+    elif isinstance(obj, GradationClass):
+        if obj.d_min_mm >= obj.d_max_mm:
+            raise ConfigError(f"{p}d_min_mm = {obj.d_min_mm}: must be < d_max_mm ({obj.d_max_mm})")
+    elif isinstance(obj, GenerationConfig):
+        tot = sum(c.vbp_pct for c in obj.gradation)
+        if not obj.gradation:
+            raise ConfigError(f"{p}gradation: needs at least one size class")
+        if tot >= 100:
+            raise ConfigError(f"{p}gradation: class volumes add up to {tot:.1f} % of the box; must be < 100 %")
+    elif isinstance(obj, BoundsConfig):
+        _pair(p + "la_over_D", obj.la_over_D)
+        _pair(p + "lc_over_D", obj.lc_over_D)
+    elif isinstance(obj, FractureConfig):
+        _pair(p + "block_size_range_mm", obj.block_size_range_mm)
+        for nm in ("lfa", "theta", "gamma"):
+            g = getattr(obj, nm)
+            if g.lo >= g.hi:
+                raise ConfigError(f"{p}{nm}.lo = {g.lo}: must be < {nm}.hi ({g.hi})")
+        for nm in ("lfb", "lfc"):
+            g = getattr(obj, nm)
+            if g.lo >= g.hi or g.lo < 0:
+                raise ConfigError(f"{p}{nm}: range [{g.lo}, {g.hi}] must satisfy 0 <= lo < hi")
+    elif isinstance(obj, SoilConfig):
+        _pair(p + "radius_mm", obj.radius_mm)
+        for i, t in enumerate(obj.overlap_thresholds_pct):
+            if not 0 <= t <= 100:
+                raise ConfigError(f"{p}overlap_thresholds_pct[{i}] = {t}: must be in [0, 100]")
+    elif isinstance(obj, DSTConfig):
+        if not obj.normal_stresses_kpa:
+            raise ConfigError(f"{p}normal_stresses_kpa: needs at least one stress")
+        for i, s in enumerate(obj.normal_stresses_kpa):
+            if s <= 0:
+                raise ConfigError(f"{p}normal_stresses_kpa[{i}] = {s}: must be > 0 kPa")
+        for i, v in enumerate(obj.variants):
+            if v not in VARIANTS:
+                raise ConfigError(f"{p}variants[{i}] = {v!r}: must be one of {', '.join(VARIANTS)}")
+    elif isinstance(obj, Material):
+        if obj.poisson > 10:
+            raise ConfigError(f"{p}poisson = {obj.poisson}: ks/kn above 10 is not physical")
+
+
+# --------------------------------------------------------------------------- loading
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in (over or {}).items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def load_preset_dict(name: str) -> dict:
+    """Return the raw mapping of a shipped preset (``paper`` or ``demo``), merged over its base."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
+    text = resources.files("srmyade.presets").joinpath(f"{name}.yaml").read_text()
+    data = yaml.safe_load(text) or {}
+    base = data.pop("base", None)
+    if base:
+        data = _deep_merge(load_preset_dict(base), data)
+    return data
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"config file {path} not found") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file {path}: top level must be a mapping of sections")
+    return data
+
+
+def load_config(source: str | Path | dict | None = None, *, preset: str | None = None,
+                overrides: dict | None = None) -> Config:
+    """Load and validate a configuration.
+
+    Parameters
+    ----------
+    source : str, Path, dict or None
+        A YAML file, a mapping, a preset name (``"paper"``, ``"demo"``), or None for the paper preset.
+        A file or mapping may name its base preset with ``base: demo``; otherwise it overrides
+        ``paper``.
+    preset : str, optional
+        Base preset when ``source`` does not name one.
+    overrides : dict, optional
+        Last overlay (e.g. from command-line options).
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        On unknown keys, wrong types or out-of-range values; the message names the dotted key.
+
+    Examples
+    --------
+    >>> cfg = load_config("paper")
+    >>> cfg.box.diameter_mm
+    560.0
+    """
+    if isinstance(source, str) and source in PRESETS:
+        preset, source = source, None
+    if isinstance(source, (str, Path)):
+        user = _read_yaml(Path(source))
+    else:
+        user = copy.deepcopy(source) if source else {}
+    base_name = user.pop("base", None) or preset or "paper"
+    data = _deep_merge(load_preset_dict(base_name), user)
+    if overrides:
+        data = _deep_merge(data, overrides)
+    return _build(Config, data)
+
+
+def config_to_dict(cfg: Config) -> dict:
+    """Plain-data (JSON/YAML-safe) form of a config."""
+    return dataclasses.asdict(cfg)
+
+
+def config_hash(obj: Any) -> str:
+    """Stable SHA-256 (16 hex digits) of a config, a section or any JSON-able value."""
+    if dataclasses.is_dataclass(obj):
+        obj = dataclasses.asdict(obj)
+    text = json.dumps(obj, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -1,0 +1,22 @@
+# The embedded demo: the paper's materials and laws on a small box, in minutes on 2 cores.
+# Scaling (documented in docs/demo.md): box 150 x 100 mm; block sizes scaled so that
+# the demo keeps blocks inside the fracture size range; soil balls scaled down with the box.
+base: paper
+name: demo
+seed: 7
+box: {diameter_mm: 150.0, height_mm: 100.0, split_height_mm: 50.0}
+sh: {degree: 12, degree_study_degrees: [2, 4, 6, 8, 10, 12, 15]}
+generation:
+  gradation:
+    - {d_min_mm: 20.0, d_max_mm: 40.0, vbp_pct: 15.0, count: null}
+    - {d_min_mm: 40.0, d_max_mm: 45.0, vbp_pct: 10.0, count: null}
+  grid_lmax: 16
+fractures:
+  frequency_per_mm3: 2.0e-4
+block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6}
+soil: {radius_mm: [3.8, 4.0]}
+sample: {vbp_pct: 25.0, balance_max_iter: 4000}
+dst:
+  normal_stresses_kpa: [100.0, 300.0]
+  variants: [fractured, intact, unbreakable]
+  record_interval_mm: 0.25

@@ -1,0 +1,143 @@
+# Every number of Zhang, Hu, Boldini et al. (2021), Computers and Geotechnics.
+# Units are in the key names. Section / equation / table references in the comments.
+name: paper
+seed: 20210001
+
+box:                        # Section 2.1.1, Fig. 1b, Section 4.1
+  diameter_mm: 560.0
+  height_mm: 400.0
+  split_height_mm: 200.0    # split at mid-height (L_c = half height = 200 mm)
+  ring_gap_mm: 0.0
+
+ct:                         # Section 2.1.2, Fig. 3a
+  scan: null
+  voxel_size_mm: null       # the paper's scans: 0.6 x 0.45 x 0.45 (Z Y X), see paper.ct_voxel_size_mm
+  median_size: 3
+  threshold: null           # Otsu
+  min_block_size_mm: 10.0   # d_thr = 0.05 L_c = 10 mm
+  min_fracture_voxels: 8
+  min_fracture_size_mm: 0.8 # "the minimum fracture size is 0.8 mm"
+  watershed_min_distance_mm: 5.0
+  remove_container: true    # PVC pipes C1-C3
+  foam_max_fraction: 0.5
+  smooth_iterations: 0
+  decimate_faces: null
+
+morphology:                 # Section 2.2
+  form_threshold: 0.6666666666666666   # spheroid/oblate/prolate/blade at 2/3
+  roundness_neighbourhood: 0.1
+
+sh:                         # Section 3.1
+  degree: 25                # n = 25 (Section 3.1.2)
+  library: builtin:vcctl
+  reconstruction_lmax: null
+  degree_study_degrees: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20,
+                         21, 22, 23, 24, 25, 26, 27, 28, 29, 30]
+  error_limits_pct: {EI: 5.0, FI: 5.0, Sp: 5.0, R: 10.0}
+
+bounds:                     # Eqs. 1, 3, 6 (D in mm)
+  la_over_D: [1.0, 2.0]     # D <= la <= 2D
+  lc_over_D: [0.4, 1.0]     # 0.4D <= lc <= D
+  sphericity: {slope_low: -0.0006, icpt_low: 0.730, slope_high: -0.0014, icpt_high: 0.984}
+  roundness: {slope_low: -0.00315, icpt_low: 0.489, slope_high: -0.0039, icpt_high: 0.885}
+  use_sphericity: true
+  use_roundness: true
+  fit_from_library: false
+
+generation:                 # Sections 3.1.3-3.1.4, Table 2
+  n_per_draw: 2
+  dirichlet_alpha: 1.0
+  max_candidates_per_block: 200
+  grid_lmax: 30
+  gradation:                # Table 2 (VBP in % of the 560 x 400 mm box; counts generated)
+    - {d_min_mm: 10.0, d_max_mm: 20.0, vbp_pct: 3.1, count: 3100}
+    - {d_min_mm: 20.0, d_max_mm: 40.0, vbp_pct: 12.5, count: 702}
+    - {d_min_mm: 40.0, d_max_mm: 60.0, vbp_pct: 14.4, count: 198}
+    - {d_min_mm: 60.0, d_max_mm: 80.0, vbp_pct: 10.0, count: 85}
+  size_law: power
+  jobs: 2
+
+fractures:                  # Sections 2.3, 3.2; Eqs. 7-11, 18-19 (errata: see docs)
+  enabled: true
+  block_size_range_mm: [40.0, 80.0]
+  frequency_per_mm3: 1.0e-4 # 0.1 per cm^3
+  lfa: {y0: 6.1, A: 228.1, mu: 5.2, sigma: 1.5, lo: 2.0, hi: 16.0}          # Eq. 7
+  lfb: {lo: 1.5, hi: 12.0, a_low: 0.74, b_low: -4.88, a_high: 0.66, b_high: 2.98}  # Eq. 8
+  lfc: {lo: 0.7, hi: 8.0, a_low: 0.19, b_low: -0.44, a_high: 0.56, b_high: 0.74}   # Eq. 9 (bounds swapped back)
+  theta: {y0: 26.8, A: -1441.5, mu: 70.2, sigma: 22.7, lo: 0.0, hi: 180.0}  # Eqs. 10, 19
+  gamma: {y0: 15.6, A: 575.3, mu: 53.0, sigma: 15.3, lo: 0.0, hi: 180.0}    # Eq. 11
+  max_placement_tries: 200
+  paper_fracture_ball_radius_mm: [0.1, 0.15]
+
+block_balls:                # Section 3.3
+  rmax_over_D: 0.05         # r_max = (D/2)/10
+  rmin_over_rmax: 0.6
+  porosity: 0.35
+  bond_gap_over_r: 0.05
+  max_overlap_over_r: 0.01
+  jobs: 2
+
+soil:                       # Section 4.2, Eq. 20, Fig. 13b
+  radius_mm: [4.8, 5.0]
+  target_porosity: 0.38
+  overlap_thresholds_pct: [10, 20, 30, 40, 50, 60, 70, 75, 80, 90]
+  paper_threshold_pct: 75.0
+
+sample:                     # Section 4.1
+  vbp_pct: 40.0
+  placement: random
+  max_placement_tries: 2000
+  balance: true
+  balance_max_iter: 20000
+  balance_unbalanced_force: 0.05
+
+materials:                  # Tables 3 and 4
+  soil: {density_kg_m3: 1850.0, damping: 0.2, young_mpa: 10.0, poisson: 0.5, friction: 0.5,
+         rolling: 0.05, bond_tensile_mpa: 0.0, bond_shear_mpa: 0.0}
+  block: {density_kg_m3: 2500.0, damping: 0.2, young_mpa: 110.0, poisson: 0.5, friction: 0.65,
+          rolling: 0.0, bond_tensile_mpa: 1.5, bond_shear_mpa: 1.5}
+  soil_block: {density_kg_m3: 2500.0, damping: 0.2, young_mpa: 110.0, poisson: 0.5, friction: 0.65,
+               rolling: 0.10, bond_tensile_mpa: 0.0, bond_shear_mpa: 0.0}
+  clump: {density_kg_m3: 2500.0, damping: 0.2, young_mpa: 110.0, poisson: 0.5, friction: 0.65,
+          rolling: 0.10, bond_tensile_mpa: 0.0, bond_shear_mpa: 0.0}   # Table 4
+  wall_young_mpa: 1.0e6
+  wall_friction: 0.0
+
+dst:                        # Section 5.1
+  normal_stresses_kpa: [100.0, 200.0, 300.0, 400.0, 500.0]
+  variants: [fractured, intact, unbreakable]
+  shear_strain: 0.10        # 56 mm of the 560 mm box
+  lab_rate_mm_s: 0.1
+  inertial_number: 1.0e-3
+  shear_velocity_m_s: null
+  timestep_safety: 0.5
+  servo_gain: 0.5
+  stress_tolerance: 0.02
+  consolidation_unbalanced: 0.02
+  record_interval_mm: 0.5
+  rotation_snapshots_mm: []
+  checkpoint_minutes: 10.0
+  vtk: false
+  jobs: 1
+  threads: 2
+  timeout_s: null
+
+paper:                      # reference values for comparison only
+  soil_dem_cohesion_kpa: 21.4
+  soil_dem_friction_deg: 29.6
+  soil_lab_cohesion_kpa: 20.8
+  soil_lab_friction_deg: 29.6
+  n_blocks: 4085
+  n_fractures: 2335
+  soil_dst_balls: 78000
+  block_ucs_mpa: [4.3, 1.5]
+  block_dry_density_g_cm3: 1.577
+  block_specific_gravity: 2.902
+  block_porosity_pct: 36.5
+  ct_voxel_size_mm: [0.6, 0.45, 0.45]
+  ct_pipe_diameter_mm: 145.0
+  ct_pipe_height_mm: 285.0
+  ucs_block_D_mm: 64.0
+  ucs_rate_mm_s: 0.002
+  band_thickness_mm: [9.8, 13.2]
+  sh_degree: 25
