@@ -254,6 +254,20 @@ class DSTConfig:
 
 
 @dataclass
+class PostConfig:
+    """Post-processing choices (docs/post.md)."""
+    residual_fraction: float = f(0.10, lo=0, hi=1, lo_open=True,
+                                 doc="residual stress = mean over this last fraction of the displacement")
+    confidence: float = f(0.95, lo=0, hi=1, lo_open=True, hi_open=True,
+                          doc="confidence level of the Mohr-Coulomb c and phi intervals (t-distribution)")
+    band_median_factor: float = f(3.0, lo=0, lo_open=True,
+                                  doc="band: |rotation| threshold = this x median |rotation| of the section")
+    band_bin_mm: float | None = f(None, lo=0, lo_open=True,
+                                  doc="band: z-bin height; null: the median ball diameter of the section")
+    dpi: int = f(150, lo=50, hi=600, doc="resolution of the PNG figures")
+
+
+@dataclass
 class PaperReference:
     """Numbers of the paper used for comparison only."""
     soil_dem_cohesion_kpa: float = f(21.4)
@@ -292,6 +306,7 @@ class Config:
     sample: SampleConfig = field(default_factory=SampleConfig)
     materials: MaterialsConfig = field(default_factory=MaterialsConfig)
     dst: DSTConfig = field(default_factory=DSTConfig)
+    post: PostConfig = field(default_factory=PostConfig)
     paper: PaperReference = field(default_factory=PaperReference)
 
     @property

@@ -122,6 +122,13 @@ dst:                        # Section 5.1
   threads: 2
   timeout_s: null
 
+post:                       # Sections 5.1-5.3 post-processing (docs/post.md)
+  residual_fraction: 0.10   # residual = mean of the last 10 % of the displacement
+  confidence: 0.95          # Mohr-Coulomb confidence intervals (t-distribution)
+  band_median_factor: 3.0   # band threshold = 3 x median |rotation|
+  band_bin_mm: null         # null: median ball diameter of the section
+  dpi: 150
+
 paper:                      # reference values for comparison only
   soil_dem_cohesion_kpa: 21.4
   soil_dem_friction_deg: 29.6
