@@ -5,7 +5,7 @@ base: paper
 name: demo
 seed: 7
 box: {diameter_mm: 150.0, height_mm: 100.0, split_height_mm: 50.0}
-sh: {degree: 12, degree_study_degrees: [2, 4, 6, 8, 10, 12, 15]}
+sh: {degree: 12, library: "ct+builtin:vcctl", degree_study_degrees: [2, 4, 6, 8, 10, 12, 15]}
 generation:
   gradation:
     - {d_min_mm: 20.0, d_max_mm: 40.0, vbp_pct: 15.0, count: null}
