@@ -80,6 +80,11 @@ class CTConfig:
     min_fracture_size_mm: float = f(0.8, lo=0, doc="smallest fracture kept (paper: 0.8 mm)")
     watershed_min_distance_mm: float = f(5.0, lo=0, lo_open=True,
                                          doc="minimum distance between watershed seeds")
+    watershed_merge_ratio: float = f(0.8, lo=0, hi=1, lo_open=True,
+                                     doc="merge watershed regions whose neck/peak distance ratio is at least this")
+    local_threshold: bool = f(True, doc="refine each block at the half-way grey level of its edge (Otsu only)")
+    mesh_presmooth_vox: float = f(0.5, lo=0, hi=3, doc="Gaussian sigma (voxels) on masks before marching cubes")
+    roundness: bool = f(True, doc="compute roundness in blocks.csv (the costliest descriptor)")
     remove_container: bool = f(True, doc="remove the PVC pipe / container ring touching the volume border")
     foam_max_fraction: float = f(0.5, lo=0, hi=1, doc="grey level below threshold*this is foam/air")
     smooth_iterations: int = f(0, lo=0, hi=100, doc="Taubin smoothing iterations on meshes")
@@ -141,6 +146,13 @@ class GenerationConfig:
         GradationClass(10.0, 20.0, 3.1, 3100), GradationClass(20.0, 40.0, 12.5, 702),
         GradationClass(40.0, 60.0, 14.4, 198), GradationClass(60.0, 80.0, 10.0, 85)])
     size_law: str = f("power", choices=("power", "uniform"), doc="within-class law of D")
+    size_law_exponent: float = f(3.5, lo=-60, hi=60,
+                                 doc="b of p(D) ~ D^-b for classes without a count (3.5: Fuller n=0.5)")
+    precheck_margin: float = f(0.001, lo=0, hi=1,
+                               doc="relative slack of the grid pre-check of Eqs. 1, 3 (round-off)")
+    batch_size: int = f(32, lo=1, doc="accepted blocks per worker task (results do not depend on jobs)")
+    pilot_candidates: int = f(300, lo=10, doc="grid-only candidates per class to measure V/D^3")
+    rins_lmax: int = f(16, lo=4, doc="grid degree of the mesh for the inscribed sphere of roundness")
     jobs: int = f(2, lo=1, doc="worker processes")
 
 
@@ -251,6 +263,21 @@ class DSTConfig:
     jobs: int = f(1, lo=1, doc="DST runs in parallel")
     threads: int = f(2, lo=1, doc="yade -j per run")
     timeout_s: float | None = f(None, lo=0, lo_open=True)
+    servo_interval_steps: int = f(5, lo=1, doc="steps between top-plate servo updates")
+    servo_max_velocity_m_s: float = f(0.2, lo=0, lo_open=True, doc="top-plate speed limit")
+    crack_interval_steps: int = f(20, lo=1, doc="steps between bond-tracker checks (crack type accuracy)")
+    patch_interval_steps: int = f(100, lo=1, doc="steps between soil-block contact patching scans")
+    check_interval_steps: int = f(100, lo=1, doc="steps between divergence / balance checks")
+    max_consolidation_steps: int = f(200000, lo=1, doc="give up balancing the consolidation after this")
+    checkpoint_interval_mm: float | None = f(None, lo=0, lo_open=True,
+                                             doc="also checkpoint every this many mm of shear")
+    gravity_m_s2: float = f(9.81, lo=0)
+    ring_segments: int = f(48, lo=8, doc="facets around each shear ring")
+    ke_limit_factor: float = f(1.0, lo=0, lo_open=True,
+                               doc="diverged when kinetic energy > this * sigma_n * A * r_mean")
+    quasi_static_inertial_limit: float = f(5e-3, lo=0, lo_open=True, doc="warn above this I")
+    quasi_static_unbalanced_limit: float = f(0.1, lo=0, lo_open=True,
+                                             doc="warn when the median unbalanced force exceeds this")
 
 
 @dataclass

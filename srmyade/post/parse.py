@@ -33,9 +33,10 @@ LAB_COLUMNS = ("normal_stress_kpa", "shear_disp_mm", "shear_stress_kpa")
 
 _ROT_NAME = re.compile(r"^rot_(-?\d+(?:\.\d+)?)mm\.csv$")
 _DIR_NAME = re.compile(r"^(?P<variant>[A-Za-z]+)_(?P<stress>\d+(?:\.\d+)?)kpa$", re.IGNORECASE)
-# spec.json keys (searched at any depth) giving the target shear displacement
-_TARGET_KEYS = ("shear_displacement_mm", "target_shear_disp_mm", "total_shear_disp_mm",
-                "max_shear_disp_mm")
+# spec.json keys (searched at any depth) giving the target shear displacement, and their factor
+# to mm (``numerics.shear_displacement`` in metres is what ``srmyade run dst`` writes)
+_TARGET_KEYS = (("shear_displacement_mm", 1.0), ("target_shear_disp_mm", 1.0),
+                ("shear_displacement", 1000.0))
 # a run that reached this fraction of its target displacement is complete
 _COMPLETE_FRACTION = 0.98
 
@@ -290,10 +291,10 @@ def read_run(run_dir: str | Path) -> RunData:
     elif status != "ok":
         notes.append(f"run status is '{status}'; using the records so far")
     target = None
-    for key in _TARGET_KEYS:
+    for key, to_mm in _TARGET_KEYS:
         v = _find_key(spec, key)
         if v is not None:
-            target = float(v)
+            target = float(v) * to_mm
             break
     reached = float(ts["shear_disp_mm"].max())
     if target is not None and reached < _COMPLETE_FRACTION * target:

@@ -18,6 +18,10 @@ ct:                         # Section 2.1.2, Fig. 3a
   min_fracture_voxels: 8
   min_fracture_size_mm: 0.8 # "the minimum fracture size is 0.8 mm"
   watershed_min_distance_mm: 5.0
+  watershed_merge_ratio: 0.8  # neck/peak distance ratio above which two regions are one block
+  local_threshold: true     # per-block half-way level (partial-volume unbiased), Otsu only
+  mesh_presmooth_vox: 0.5   # Gaussian sigma before marching cubes (voxels)
+  roundness: true
   remove_container: true    # PVC pipes C1-C3
   foam_max_fraction: 0.5
   smooth_iterations: 0
@@ -55,6 +59,11 @@ generation:                 # Sections 3.1.3-3.1.4, Table 2
     - {d_min_mm: 40.0, d_max_mm: 60.0, vbp_pct: 14.4, count: 198}
     - {d_min_mm: 60.0, d_max_mm: 80.0, vbp_pct: 10.0, count: 85}
   size_law: power
+  size_law_exponent: 3.5   # classes without a count (Fuller n = 0.5)
+  precheck_margin: 0.001
+  batch_size: 32
+  pilot_candidates: 300
+  rins_lmax: 16             # inscribed sphere (for roundness) on a coarser mesh: < 0.5 % off
   jobs: 2
 
 fractures:                  # Sections 2.3, 3.2; Eqs. 7-11, 18-19 (errata: see docs)
@@ -121,6 +130,18 @@ dst:                        # Section 5.1
   jobs: 1
   threads: 2
   timeout_s: null
+  servo_interval_steps: 5          # top-plate servo every 5 steps
+  servo_max_velocity_m_s: 0.2
+  crack_interval_steps: 20         # bond tracker (tensile/shear classification)
+  patch_interval_steps: 100        # soil-block contact parameters
+  check_interval_steps: 100        # divergence and balance checks
+  max_consolidation_steps: 200000
+  checkpoint_interval_mm: null
+  gravity_m_s2: 9.81
+  ring_segments: 48
+  ke_limit_factor: 1.0
+  quasi_static_inertial_limit: 5.0e-3
+  quasi_static_unbalanced_limit: 0.1
 
 post:                       # Sections 5.1-5.3 post-processing (docs/post.md)
   residual_fraction: 0.10   # residual = mean of the last 10 % of the displacement

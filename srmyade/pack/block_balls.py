@@ -1,0 +1,405 @@
+"""Ball model of one block: cut the template packing by the shape, densify the surface layer,
+mark fracture voids, bond (Section 3.3 of Zhang et al. 2021).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from srmyade.pack.bonds import bond_components, bond_pairs, coordination_number
+from srmyade.pack.shapes import shape_volume, sphere_directions
+from srmyade.pack.template import template_packing
+from srmyade.pack.voids import as_fractures, balls_in_voids
+
+__all__ = ["BlockBalls", "block_balls", "max_overlap_ratio"]
+
+_DIRS = sphere_directions(26)
+
+
+@dataclass
+class BlockBalls:
+    """The ball model of one block, in the block frame (lengths in the caller's unit).
+
+    Attributes
+    ----------
+    pos, radius : ndarray
+        Centres (N, 3) and radii (N,) of every ball (the ``intact`` set).
+    in_void : ndarray of bool (N,)
+        Balls meeting a fracture void (absent in the ``fractured`` and ``unbreakable`` sets).
+    bonds : ndarray (M, 2)
+        Bonds of the fractured set (no void ball, no bond crossing a void).
+    bonds_intact : ndarray (M2, 2)
+        Bonds with the fractures ignored.
+    volume : float
+        Block volume used for the solid fraction.
+    stats : dict
+        ``solid_fraction`` (all balls / volume), ``solid_fraction_fractured``,
+        ``coordination_intact``, ``coordination_fractured``, ``components_intact``,
+        ``components_fractured``, ``max_overlap`` (/ smaller radius), ``n_removed``...
+    """
+
+    pos: np.ndarray
+    radius: np.ndarray
+    in_void: np.ndarray
+    bonds: np.ndarray
+    bonds_intact: np.ndarray
+    volume: float
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.radius)
+
+
+def max_overlap_ratio(pos: np.ndarray, radius: np.ndarray) -> float:
+    """Largest ``(r_i + r_j - d) / min(r_i, r_j)`` over all pairs (0 when none overlap)."""
+    if len(pos) < 2:
+        return 0.0
+    tree = cKDTree(pos)
+    p = tree.query_pairs(2.0 * radius.max(), output_type="ndarray")
+    if not len(p):
+        return 0.0
+    d = np.linalg.norm(pos[p[:, 1]] - pos[p[:, 0]], axis=1)
+    ov = (radius[p[:, 0]] + radius[p[:, 1]] - d) / np.minimum(radius[p[:, 0]], radius[p[:, 1]])
+    return float(max(ov.max(), 0.0))
+
+
+def _outside_fraction(contains, pos, reach):
+    """Per ball: fraction of probe points at ``pos + reach * u_k`` outside, and the mean
+    outward direction of those points."""
+    if len(pos) == 0:
+        return np.zeros(0), np.zeros((0, 3))
+    pts = pos[:, None, :] + reach[:, None, None] * _DIRS[None, :, :]
+    out = ~contains(pts.reshape(-1, 3)).reshape(len(pos), len(_DIRS))
+    frac = out.mean(axis=1)
+    dirs = out.astype(float) @ _DIRS
+    nrm = np.linalg.norm(dirs, axis=1)
+    dirs = dirs / np.maximum(nrm, 1e-12)[:, None]
+    return frac, dirs
+
+
+def _cut_template(contains, lo, hi, r_max, rho, rng):
+    tpl = template_packing(float(rho))
+    s = r_max / float(tpl.radius.max())
+    L = tpl.box
+    centre = 0.5 * (lo + hi)
+    half = 0.5 * np.linalg.norm(hi - lo) / s + 1.0  # template units
+    c_t = rng.uniform(0.0, L, 3)
+    rot = Rotation.random(random_state=rng).as_matrix()
+    kmin = np.floor((c_t - half) / L).astype(int)
+    kmax = np.floor((c_t + half) / L).astype(int)
+    shifts = np.array(np.meshgrid(*[np.arange(kmin[k], kmax[k] + 1) for k in range(3)],
+                                  indexing="ij")).reshape(3, -1).T * L
+    q = (tpl.pos[None, :, :] + shifts[:, None, :]).reshape(-1, 3) - c_t
+    r = np.tile(tpl.radius, len(shifts)) * s
+    keep = np.einsum("ij,ij->i", q, q) <= half ** 2
+    x = centre + (q[keep] * s) @ rot.T
+    r = r[keep]
+    box = np.all((x >= lo - r_max) & (x <= hi + r_max), axis=1)
+    x, r = x[box], r[box]
+    inside = contains(x)
+    return x[inside], r[inside]
+
+
+def _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, target_volume, tol, rng, n_candidates):
+    """Insert balls, without any new overlap, at the inside points farthest from existing
+    balls and the surface, until the ball volume reaches ``target_volume``."""
+    vol = 4.0 / 3.0 * np.pi * np.sum(radius ** 3)
+    if vol >= target_volume or len(pos) == 0:
+        return pos, radius, 0
+    cand = rng.uniform(lo, hi, (n_candidates, 3))
+    wall = sdf.depth(cand) + tol
+    cand, wall = cand[wall > r_min], wall[wall > r_min]
+    if len(cand) == 0:
+        return pos, radius, 0
+    tree = cKDTree(pos)
+    k = min(12, len(pos))
+    d, j = tree.query(cand, k=k)
+    gap = np.min(d.reshape(len(cand), k) - radius[j.reshape(len(cand), k)], axis=1)
+    gap = np.minimum(gap, wall)
+    order = np.argsort(-gap)
+    new_p, new_r = [], []
+    for idx in order:
+        g = gap[idx]
+        if g < r_min:
+            break
+        c = cand[idx]
+        if new_p:
+            dd = np.linalg.norm(np.asarray(new_p) - c, axis=1) - np.asarray(new_r)
+            g = min(g, float(dd.min()))
+            if g < r_min:
+                continue
+        r = min(g, float(rng.uniform(r_min, r_max)))
+        new_p.append(c)
+        new_r.append(r)
+        vol += 4.0 / 3.0 * np.pi * r ** 3
+        if vol >= target_volume:
+            break
+    if not new_p:
+        return pos, radius, 0
+    return (np.vstack([pos, np.asarray(new_p)]), np.concatenate([radius, np.asarray(new_r)]),
+            len(new_p))
+
+
+def _shrink_mobile(pos, radius, mobile, max_overlap):
+    """Shrink the radius of each mobile ball just enough that none of its overlaps exceeds
+    ``max_overlap`` of the smaller radius (fixed balls keep theirs)."""
+    radius = radius.copy()
+    tree = cKDTree(pos)
+    p = tree.query_pairs(2.0 * radius.max(), output_type="ndarray")
+    if not len(p):
+        return radius
+    for _ in range(3):
+        i, j = p[:, 0], p[:, 1]
+        d = np.linalg.norm(pos[j] - pos[i], axis=1)
+        excess = radius[i] + radius[j] - d - max_overlap * 0.999 * np.minimum(radius[i], radius[j])
+        bad = excess > 0
+        if not np.any(bad):
+            break
+        i, j, excess = i[bad], j[bad], excess[bad]
+        mi, mj = mobile[i], mobile[j]
+        cut = np.zeros(len(radius))
+        share = np.where(mi & mj, 0.5, 1.0) * excess * 1.001
+        np.maximum.at(cut, i[mi], share[mi])
+        np.maximum.at(cut, j[mj], share[mj])
+        radius = radius - cut
+    return radius
+
+
+class _SignedDistance:
+    """Depth below the surface (> 0 inside) of any ``contains`` shape, from a voxel grid:
+    Euclidean distance transforms of the inside and outside voxels, interpolated trilinearly."""
+
+    def __init__(self, contains, lo, hi, h):
+        from scipy import ndimage
+
+        n = np.maximum(np.ceil((hi - lo) / h).astype(int) + 5, 4)
+        self.lo = lo - 2 * h
+        self.h = h
+        axes = [self.lo[k] + h * np.arange(n[k]) for k in range(3)]
+        X, Y, Z = np.meshgrid(*axes, indexing="ij")
+        ins = contains(np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])).reshape(X.shape)
+        d_in = ndimage.distance_transform_edt(ins) * h
+        d_out = ndimage.distance_transform_edt(~ins) * h
+        self.grid = np.where(ins, d_in - 0.5 * h, -(d_out - 0.5 * h))
+        self._nd = ndimage
+
+    def depth(self, pts):
+        c = ((pts - self.lo) / self.h).T
+        return self._nd.map_coordinates(self.grid, c, order=1, mode="nearest")
+
+    def normal(self, pts):
+        """Inward unit normal (gradient of the depth) by central differences."""
+        e = 0.5 * self.h
+        g = np.column_stack([self.depth(pts + e * u) - self.depth(pts - e * u) for u in np.eye(3)])
+        return g / np.maximum(np.linalg.norm(g, axis=1), 1e-12)[:, None]
+
+
+def _relax(sdf, pos, radius, mobile, tol, max_overlap, n_iter):
+    """FIRE minimisation of the harmonic overlap energy of the mobile balls: pairs with each
+    other and with the fixed balls, and with the surface (wall at depth ``-tol``)."""
+    pos = pos.copy()
+    mob = np.flatnonzero(mobile)
+    if len(mob) == 0:
+        return pos, 0
+    tree = cKDTree(pos)
+    near = tree.query_ball_point(pos[mob], 2.0 * radius.max() + 0.5 * radius.min())
+    i = np.repeat(mob, [len(x) for x in near])
+    j = np.concatenate([np.asarray(x, int) for x in near]) if len(near) else np.zeros(0, int)
+    sel = (i != j) & ~(mobile[j] & (j < i))  # each mobile-mobile pair once
+    i, j = i[sel], j[sel]
+    skin = 0.25 * radius.min()
+    ref = pos[mob].copy()
+    v = np.zeros((len(pos), 3))
+    dt, dt_max, alpha0 = 0.1, 0.5, 0.1
+    alpha, n_pos = alpha0, 0
+
+    def forces(x):
+        f = np.zeros_like(x)
+        dv = x[j] - x[i]
+        d = np.sqrt(np.einsum("ij,ij->i", dv, dv))
+        delta = radius[i] + radius[j] - d
+        k = delta > 0
+        fv = (delta[k] / np.maximum(d[k], 1e-12))[:, None] * dv[k]
+        for a in range(3):
+            f[:, a] = np.bincount(j[k], fv[:, a], len(x)) - np.bincount(i[k], fv[:, a], len(x))
+        rel = delta[k] / np.minimum(radius[i[k]], radius[j[k]])
+        pw = radius[mob] - tol - sdf.depth(x[mob])
+        w = pw > 0
+        if np.any(w):
+            f[mob[w]] += pw[w][:, None] * sdf.normal(x[mob[w]])
+        f[~mobile] = 0.0
+        worst_w = float(np.max(pw[w] / radius[mob[w]], initial=0.0))
+        return f, float(rel.max(initial=0.0)), worst_w
+
+    f, worst, wall = forces(pos)
+    it = 0
+    for it in range(n_iter):
+        if worst <= max_overlap and wall <= 0.01:
+            break
+        if np.max(np.linalg.norm(pos[mob] - ref, axis=1)) > skin:
+            return _relax(sdf, pos, radius, mobile, tol, max_overlap, n_iter - it)
+        p = float(np.sum(f * v))
+        if p > 0:
+            v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / (np.linalg.norm(f) + 1e-300)
+            n_pos += 1
+            if n_pos > 5:
+                dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha
+        else:
+            v[:] = 0.0
+            dt, alpha, n_pos = 0.5 * dt, alpha0, 0
+        v += dt * f
+        step = dt * v
+        smax = np.abs(step).max() / radius.min()
+        if smax > 0.05:
+            step *= 0.05 / smax
+        pos += step
+        f, worst, wall = forces(pos)
+    return pos, it
+
+
+def _enforce(contains, pos, radius, tol, max_overlap, r_min):
+    """Shrink (down to ``r_min``) or drop balls that poke out of the surface beyond ``tol``;
+    drop balls overlapping beyond the limit (the one in most such pairs first)."""
+    radius = radius.copy()
+    for _ in range(8):
+        frac, _ = _outside_fraction(contains, pos, np.maximum(radius - tol, 0.0))
+        out = frac > 0
+        if not np.any(out):
+            break
+        radius[out] *= 0.95
+    frac, _ = _outside_fraction(contains, pos, np.maximum(radius - tol, 0.0))
+    keep = (frac == 0) & contains(pos) & (radius >= r_min * 0.999)
+    pos, radius = pos[keep], radius[keep]
+    removed = int(np.count_nonzero(~keep))
+    while len(pos) > 1:
+        tree = cKDTree(pos)
+        p = tree.query_pairs(2.0 * radius.max(), output_type="ndarray")
+        if not len(p):
+            break
+        d = np.linalg.norm(pos[p[:, 1]] - pos[p[:, 0]], axis=1)
+        rmin = np.minimum(radius[p[:, 0]], radius[p[:, 1]])
+        excess = (radius[p[:, 0]] + radius[p[:, 1]] - d) / rmin - max_overlap
+        bad = p[excess > 0]
+        if not len(bad):
+            break
+        score = np.bincount(bad.ravel(), minlength=len(pos))
+        drop = np.zeros(len(pos), bool)
+        taken = np.zeros(len(pos), bool)
+        for a, b in bad[np.argsort(-excess[excess > 0])]:
+            if taken[a] or taken[b]:
+                continue
+            victim = a if (score[a], -radius[a]) >= (score[b], -radius[b]) else b
+            drop[victim] = True
+            taken[a] = taken[b] = True
+        pos, radius = pos[~drop], radius[~drop]
+        removed += int(drop.sum())
+    return pos, radius, removed
+
+
+def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: float,
+                porosity: float = 0.35, fractures=None, seed=None, volume: float | None = None,
+                surface_tol: float | None = None, max_overlap: float = 0.01,
+                bond_gap_over_r: float = 0.05, relax_iter: int = 150) -> BlockBalls:
+    """Fill a block with balls, mark its fracture voids and bond it.
+
+    Parameters
+    ----------
+    shape_contains : callable
+        ``shape_contains(points (P, 3)) -> bool (P,)``, the block in its own frame.
+    bounds_min, bounds_max : array_like (3,)
+        A box that holds the block.
+    r_max, r_min : float
+        Ball radius range (paper: ``r_max = D / 20``).
+    porosity : float
+        Target porosity of the cluster (paper 0.35): ball volume = ``(1 - porosity) V``.
+    fractures : iterable of (center, half_extents, rotation), optional
+        Cuboid voids in the block frame (rotation columns = the cuboid's axes).
+    seed : int or SeedSequence, optional
+        Seed of the random rotation/shift of the template and of the gap filling.
+    volume : float, optional
+        Block volume; default: counted on a 64^3 grid over the bounds.
+    surface_tol : float, optional
+        How far a ball may poke out of the surface (the build uses 1 % of D);
+        default ``0.2 r_max`` (= 1 % of D at ``r_max = D/20``).
+    max_overlap : float
+        Largest overlap between balls, as a fraction of the smaller radius.
+    bond_gap_over_r : float
+        Bond pairs whose gap is below this times the smaller radius (see :func:`bond_pairs`).
+    relax_iter : int
+        Iterations of the surface-layer relaxation.
+
+    Returns
+    -------
+    BlockBalls
+
+    Raises
+    ------
+    ValueError
+        Inconsistent radii or porosity, or a block too small to hold one ball.
+
+    Notes
+    -----
+    Steps: (1) the periodic template packing (:func:`template_packing`, solid fraction about
+    0.64) is scaled to ``r_max``, tiled, rotated and shifted at random and cut: a ball is kept
+    when its centre is inside; (2) balls near the surface and the gaps the cut leaves there are
+    completed by inserting balls at the inside points farthest from any ball until the ball
+    volume reaches ``(1 - porosity) V``; (3) the surface layer (balls within ``2 r_max`` of the
+    surface, found by probing 26 directions) is relaxed by collective rearrangement against the
+    surface; (4) balls still poking out by more than ``surface_tol`` or overlapping by more than
+    ``max_overlap`` are removed; (5) balls meeting a void cuboid are marked ``in_void``; (6)
+    bonds (:func:`bond_pairs`) for the intact and the fractured ball sets. The balls of the
+    three variants are the same; only ``in_void`` and the bonds differ.
+    """
+    lo, hi = np.asarray(bounds_min, float), np.asarray(bounds_max, float)
+    if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
+        raise ValueError(f"bounds_min {lo} / bounds_max {hi}: need two 3-vectors with max > min")
+    if not 0 < r_min <= r_max:
+        raise ValueError(f"r_min = {r_min}, r_max = {r_max}: need 0 < r_min <= r_max")
+    if not 0 < porosity < 1:
+        raise ValueError(f"porosity = {porosity}: must be in (0, 1)")
+    frs = as_fractures(fractures)
+    rng = np.random.default_rng(seed)
+    tol = 0.2 * r_max if surface_tol is None else float(surface_tol)
+    V = shape_volume(shape_contains, lo, hi) if volume is None else float(volume)
+    if V <= 4.0 / 3.0 * np.pi * r_min ** 3:
+        raise ValueError(f"block volume {V:.3g} cannot hold a ball of radius r_min = {r_min:.3g}; "
+                         "lower the ball radii (block_balls.rmax_over_D)")
+    pos, radius = _cut_template(shape_contains, lo, hi, r_max, r_min / r_max, rng)
+    n_cut = len(pos)
+    sdf = _SignedDistance(shape_contains, lo, hi, min(r_max / 3.0, float(np.max(hi - lo)) / 120.0))
+    mobile = sdf.depth(pos) < radius + 2.0 * r_max
+    pos, n_it = _relax(sdf, pos, radius, mobile, tol - 0.5 * sdf.h, max_overlap, relax_iter)
+    radius = _shrink_mobile(pos, radius, mobile, max_overlap)
+    target = (1.0 - porosity) * V
+    pos, radius, n_added = _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, target, tol, rng,
+                                      int(np.clip(30 * V / r_max ** 3, 2000, 60000)))
+    pos, radius, n_removed = _enforce(shape_contains, pos, radius, tol, max_overlap, r_min)
+    if len(pos) == 0:
+        raise ValueError("no ball fits in the block; lower the ball radii (block_balls.rmax_over_D)")
+    in_void = balls_in_voids(pos, radius, frs) if frs else np.zeros(len(pos), bool)
+    bonds_intact = bond_pairs(pos, radius, gap_over_r=bond_gap_over_r)
+    if frs:
+        bonds = bond_pairs(pos, radius, gap_over_r=bond_gap_over_r, fractures=frs, active=~in_void)
+    else:
+        bonds = bonds_intact.copy()
+    ball_vol = 4.0 / 3.0 * np.pi * radius ** 3
+    n_act = int(np.count_nonzero(~in_void))
+    nci, _ = bond_components(len(pos), bonds_intact)
+    ncf, labf = bond_components(len(pos), bonds)
+    stats = {
+        "n_balls": len(pos), "n_void": int(in_void.sum()), "n_cut": n_cut, "n_added": n_added,
+        "n_removed": n_removed, "relax_iterations": n_it,
+        "solid_fraction": float(ball_vol.sum() / V),
+        "solid_fraction_fractured": float(ball_vol[~in_void].sum() / V),
+        "max_overlap": max_overlap_ratio(pos, radius),
+        "coordination_intact": coordination_number(len(pos), bonds_intact),
+        "coordination_fractured": coordination_number(n_act, bonds),
+        "components_intact": int(nci),
+        "components_fractured": int(len(np.unique(labf[~in_void]))) if n_act else 0,
+        "n_bonds": len(bonds), "n_bonds_intact": len(bonds_intact),
+    }
+    return BlockBalls(pos, radius, in_void, bonds, bonds_intact, V, stats)

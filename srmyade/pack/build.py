@@ -1,0 +1,332 @@
+"""``srmyade build``: block ball models -> placement in the box -> soil -> balancing -> files."""
+from __future__ import annotations
+
+import multiprocessing as mp
+import shutil
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from srmyade.errors import InputError, SrmyadeError
+from srmyade.pack.block_balls import BlockBalls, block_balls
+from srmyade.pack.placement import balls_outside_cylinder, place_blocks
+from srmyade.pack.plots import plot_porosity_curve, plot_sample
+from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
+from srmyade.pack.shapes import RadialShape
+from srmyade.pack.soil import (choose_threshold, overlap_degree, porosity_curve, soil_fill,
+                               union_porosity)
+from srmyade.pack.template import template_packing
+from srmyade.progress import get_logger, progress
+from srmyade.provenance import provenance, write_json
+
+__all__ = ["build_sample", "build_block_models", "assemble_sample", "BlockSet", "balance_sample"]
+
+_log = get_logger("pack")
+
+
+@dataclass
+class BlockSet:
+    """The blocks to place: ball models (block frame, metres) and their data."""
+
+    models: list[BlockBalls]
+    D_mm: np.ndarray
+    volume_m3: np.ndarray
+    block_class: np.ndarray
+    fractures: list  # per block: list of (center, half_extents, rotation), block frame, m
+
+
+def _block_job(args) -> BlockBalls:
+    coeffs, scale, frs, D, vol, p, ss = args
+    shape = RadialShape.from_sh(coeffs, scale)
+    b = shape.r_max * 1.02
+    return block_balls(shape.contains, -np.full(3, b), np.full(3, b), r_max=p["rmax"] * D,
+                       r_min=p["rmin"] * p["rmax"] * D, porosity=p["porosity"], fractures=frs,
+                       seed=ss, volume=vol, surface_tol=0.01 * D, max_overlap=p["max_overlap"],
+                       bond_gap_over_r=p["gap"])
+
+
+def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None) -> BlockSet:
+    """Ball models of every generated block, in parallel over ``bb_cfg.jobs`` processes.
+
+    Parameters
+    ----------
+    generated : GeneratedSet
+        Blocks (unit-volume SH shapes times ``block_scale`` metres) and fractures.
+    bb_cfg : BlockBallsConfig
+        ``rmax_over_D``, ``rmin_over_rmax``, ``porosity``, ``bond_gap_over_r``,
+        ``max_overlap_over_r``, ``jobs``.
+    seed : int, optional
+        Root seed; block ``k`` uses child ``k`` of ``SeedSequence(seed)``.
+
+    Returns
+    -------
+    BlockSet
+    """
+    K = int(generated.n_blocks)
+    if K == 0:
+        raise InputError("the generated set has no blocks; check generation.gradation")
+    p = {"rmax": bb_cfg.rmax_over_D, "rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
+         "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r}
+    template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
+    seeds = np.random.SeedSequence(seed).spawn(K)
+    fr_of = [[] for _ in range(K)]
+    for f in range(int(generated.n_fractures)):
+        k = int(generated.frac_block[f])
+        fr_of[k].append((generated.frac_center[f], generated.frac_half_extents[f],
+                         generated.frac_rotation[f]))
+    D = np.asarray(generated.block_D_mm, float) * 1e-3
+    vol = np.asarray(generated.block_volume_mm3, float) * 1e-9
+    jobs_ = [(generated.block_coeffs[k], float(generated.block_scale[k]), fr_of[k], D[k], vol[k],
+              p, seeds[k]) for k in range(K)]
+    n_proc = max(1, int(jobs or bb_cfg.jobs))
+    models: list[BlockBalls] = []
+    with progress(total=K, desc="block ball models", unit="block") as bar:
+        if n_proc == 1 or K < 4:
+            for a in jobs_:
+                models.append(_block_job(a))
+                bar.update(1)
+        else:
+            with mp.get_context("fork").Pool(n_proc) as pool:
+                for m in pool.imap(_block_job, jobs_, chunksize=max(1, K // (8 * n_proc))):
+                    models.append(m)
+                    bar.update(1)
+    return BlockSet(models, np.asarray(generated.block_D_mm, float), vol,
+                    np.asarray(generated.block_class, int), fr_of)
+
+
+def _box(cfg):
+    return cfg.box.diameter_mm * 1e-3, cfg.box.height_mm * 1e-3, cfg.split_height_mm * 1e-3
+
+
+def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
+    """Place the blocks, fill with soil, pick the deletion threshold; no balancing.
+
+    Returns
+    -------
+    arrays : dict
+        The ``sample.npz`` arrays (SI).
+    info : dict
+        Counts, VBP, porosity curve and the chosen threshold (for ``sample.json``).
+
+    Raises
+    ------
+    InputError
+        When the target VBP or the target porosity cannot be reached (the message says what
+        was reached).
+    """
+    Dbox, Hbox, split = _box(cfg)
+    v_box = np.pi * 0.25 * Dbox ** 2 * Hbox
+    ss_place, ss_soil = np.random.SeedSequence(seed).spawn(2)
+    target_vbp = cfg.sample.vbp_pct / 100.0
+    pl = place_blocks([(m.pos, m.radius) for m in blocks.models], blocks.volume_m3,
+                      diameter=Dbox, height=Hbox, target_vbp=target_vbp,
+                      max_tries=cfg.sample.max_placement_tries, seed=ss_place)
+    if pl.vbp < target_vbp - 0.01:
+        raise InputError(
+            f"random placement reached VBP {100 * pl.vbp:.1f} % of the target "
+            f"{cfg.sample.vbp_pct:.1f} % ({len(pl.index)} of {len(blocks.models)} blocks placed, "
+            f"{len(pl.failed)} found no free spot in {cfg.sample.max_placement_tries} tries); "
+            "lower sample.vbp_pct, raise sample.max_placement_tries, or generate more blocks")
+    # ---- block balls in the world
+    P, R, own, void, bonds, bonds_i = [], [], [], [], [], []
+    fc, fh, fr, fb = [], [], [], []
+    off = 0
+    for new_k, (k, t, rot) in enumerate(zip(pl.index, pl.pos, pl.rotation)):
+        m = blocks.models[k]
+        P.append(m.pos @ rot.T + t)
+        R.append(m.radius)
+        own.append(np.full(m.n, new_k))
+        void.append(m.in_void)
+        bonds.append(m.bonds + off)
+        bonds_i.append(m.bonds_intact + off)
+        for c, h, q in blocks.fractures[k]:
+            fc.append(rot @ c + t)
+            fh.append(h)
+            fr.append(rot @ q)
+            fb.append(new_k)
+        off += m.n
+    bpos, brad = np.vstack(P), np.concatenate(R)
+    bvoid = np.concatenate(void)
+    # ---- soil (Eq. 20 and the threshold of Fig. 13b)
+    r_s = np.asarray(cfg.soil.radius_mm, float) * 1e-3
+    spos, srad = soil_fill(Dbox, Hbox, r_s[0], r_s[1], seed=ss_soil)
+    O = overlap_degree(spos, srad, bpos, brad)
+    v_blocks = float(np.sum(4.0 / 3.0 * np.pi * brad[~bvoid] ** 3))
+    curve = porosity_curve(O, srad, spos, bpos, brad, v_blocks, v_box,
+                           sorted(set(list(cfg.soil.overlap_thresholds_pct) + [0.0, 100.0])))
+    thr, keep, por = choose_threshold(O, srad, v_blocks, v_box, cfg.soil.target_porosity)
+    spos, srad, O = spos[keep], srad[keep], O[keep]
+    placed = pl.index
+    arrays = {
+        "format_version": np.int64(FORMAT_VERSION),
+        "ball_pos": np.vstack([bpos, spos]),
+        "ball_radius": np.concatenate([brad, srad]),
+        "ball_owner": np.concatenate(own + [np.full(len(srad), -1)]).astype(np.int64),
+        "ball_in_void": np.concatenate([bvoid, np.zeros(len(srad), bool)]),
+        "bonds": np.vstack(bonds).astype(np.int64).reshape(-1, 2),
+        "bonds_intact": np.vstack(bonds_i).astype(np.int64).reshape(-1, 2),
+        "soil_overlap_degree": O,
+        "block_size_mm": blocks.D_mm[placed],
+        "block_volume_mm3": blocks.volume_m3[placed] * 1e9,
+        "block_class": blocks.block_class[placed].astype(np.int64),
+        "block_generated_index": placed.astype(np.int64),
+        "block_pos": pl.pos, "block_rotation": pl.rotation,
+        "frac_center_world": np.array(fc).reshape(-1, 3),
+        "frac_half_extents": np.array(fh).reshape(-1, 3),
+        "frac_rotation_world": np.array(fr).reshape(-1, 3, 3),
+        "frac_block": np.array(fb, np.int64),
+        "box_diameter": np.float64(Dbox), "box_height": np.float64(Hbox),
+        "box_split_z": np.float64(split), "box_floor_z": np.float64(0.0),
+    }
+    info = {
+        "vbp_target_pct": cfg.sample.vbp_pct, "vbp_reached_pct": 100 * pl.vbp,
+        "vbp_balls_pct": 100 * v_blocks / v_box,
+        "blocks_placed": int(len(placed)), "blocks_generated": len(blocks.models),
+        "blocks_failed": pl.failed, "placement_tries_mean": float(np.mean(pl.tries)) if len(pl.tries) else 0.0,
+        "soil_threshold_pct": 100 * thr, "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
+        "porosity_target": cfg.soil.target_porosity, "porosity_after_deletion": por,
+        "porosity_curve": curve,
+        "block_solid_fraction_mean": float(np.mean([blocks.models[k].stats["solid_fraction"]
+                                                    for k in placed])),
+        "block_coordination_intact_mean": float(np.mean([blocks.models[k].stats["coordination_intact"]
+                                                         for k in placed])),
+        "block_coordination_fractured_mean": float(np.mean(
+            [blocks.models[k].stats["coordination_fractured"] for k in placed])),
+    }
+    return arrays, info
+
+
+def _kabsch(a, b):
+    """Rotation R and translation t with b ~ R a + t (least squares)."""
+    ca, cb = a.mean(0), b.mean(0)
+    u, _, vt = np.linalg.svd((a - ca).T @ (b - cb))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    R = vt.T @ np.diag([1, 1, d]) @ u.T
+    return R, cb - R @ ca
+
+
+def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
+    """Relax the assembly in YADE (``yade_scripts/balance.py``); return updated arrays and the
+    YADE summary. Blocks move as rigid clumps: their poses and fracture boxes follow."""
+    from srmyade.run import run_yade
+
+    work = Path(work_dir)
+    work.mkdir(parents=True, exist_ok=True)
+    src = resources.files("srmyade.yade_scripts").joinpath("balance.py")
+    with resources.as_file(src) as f:
+        shutil.copy(f, work / "balance.py")
+    np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"], ball_radius=arrays["ball_radius"],
+             ball_owner=arrays["ball_owner"])
+    m = cfg.materials
+    write_json(work / "balance_spec.json", {
+        "box_diameter": float(arrays["box_diameter"]), "box_height": float(arrays["box_height"]),
+        "young": m.soil.young_mpa * 1e6, "density_soil": m.soil.density_kg_m3,
+        "density_block": m.block.density_kg_m3, "friction": 0.3, "damping": 0.5,
+        "max_iter": cfg.sample.balance_max_iter,
+        "unbalanced_force": cfg.sample.balance_unbalanced_force, "check_every": 200,
+        "timestep_safety": 0.5})
+    summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
+                       timeout_s=cfg.dst.timeout_s)
+    new = np.load(work / "balanced.npz")["ball_pos"]
+    out = dict(arrays)
+    out["ball_pos"] = new
+    owner = arrays["ball_owner"]
+    K = len(arrays["block_size_mm"])
+    bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
+    fc, fr = arrays["frac_center_world"].copy(), arrays["frac_rotation_world"].copy()
+    for k in range(K):
+        sel = owner == k
+        Rk, tk = _kabsch(arrays["ball_pos"][sel], new[sel])
+        bp[k] = Rk @ bp[k] + tk
+        br[k] = Rk @ br[k]
+        fsel = arrays["frac_block"] == k
+        fc[fsel] = fc[fsel] @ Rk.T + tk
+        fr[fsel] = np.einsum("ij,njk->nik", Rk, fr[fsel])
+    out.update(block_pos=bp, block_rotation=br, frac_center_world=fc, frac_rotation_world=fr)
+    return out, summary
+
+
+def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) -> Path:
+    """Build the S-RM sample of ``cfg`` from a generated block set.
+
+    Parameters
+    ----------
+    cfg : Config
+    generated : GeneratedSet
+    out_dir : path
+        Receives ``sample.npz``, ``sample.json``, ``sample.png``, ``porosity_curve.png``
+        (and ``balance/`` with the YADE work directory when balancing).
+    seed : int, optional
+        Default ``cfg.seed``.
+    balance : bool
+        Run the YADE relaxation (also needs ``cfg.sample.balance``).
+
+    Returns
+    -------
+    Path of ``sample.npz``.
+
+    Raises
+    ------
+    InputError
+        Unreachable VBP or porosity (the message says what was reached).
+    YadeError
+        The balancing run failed.
+
+    Notes
+    -----
+    Section 3.3 (block models), 4.1 (placement), 4.2 (soil, Eq. 20, Fig. 13b) of Zhang et al.
+    (2021). See docs/pack.md for the method and its choices.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    seed = cfg.seed if seed is None else int(seed)
+    t0 = time.time()
+    ss_blocks, ss_rest = np.random.SeedSequence(seed).spawn(2)
+    blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks)
+    t_blocks = time.time() - t0
+    arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
+    info["porosity_before_balancing_union"] = union_porosity(
+        arrays["ball_pos"][~arrays["ball_in_void"]], arrays["ball_radius"][~arrays["ball_in_void"]],
+        np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"]))
+    bal_summary = None
+    if balance and cfg.sample.balance:
+        arrays, bal_summary = balance_sample(arrays, cfg, out / "balance")
+    keep = ~arrays["ball_in_void"]
+    v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
+    info["porosity"] = union_porosity(arrays["ball_pos"][keep], arrays["ball_radius"][keep], v_box)
+    info["balanced"] = bal_summary is not None
+    info["balance"] = bal_summary
+    out_box = balls_outside_cylinder(arrays["ball_pos"], arrays["ball_radius"],
+                                     float(arrays["box_diameter"]), float(arrays["box_height"]),
+                                     tol=0.5 * float(arrays["ball_radius"].min()))
+    info["balls_outside_box"] = int(out_box.sum())
+    save_sample(out / "sample.npz", arrays)
+    owner = arrays["ball_owner"]
+    counts = {
+        "n_balls": int(len(owner)), "n_block_balls": int(np.count_nonzero(owner >= 0)),
+        "n_soil_balls": int(np.count_nonzero(owner < 0)),
+        "n_void_balls": int(arrays["ball_in_void"].sum()), "n_blocks": int(len(arrays["block_size_mm"])),
+        "n_fractures": int(len(arrays["frac_block"])), "n_bonds": int(len(arrays["bonds"])),
+        "n_bonds_intact": int(len(arrays["bonds_intact"])),
+        "variants": {
+            "fractured": {"n_balls": int(np.count_nonzero(~arrays["ball_in_void"])),
+                          "n_bonds": int(len(arrays["bonds"]))},
+            "intact": {"n_balls": int(len(owner)), "n_bonds": int(len(arrays["bonds_intact"]))},
+            "unbreakable": {"n_balls": int(np.count_nonzero(~arrays["ball_in_void"])),
+                            "n_bonds": 0, "n_clumps": int(len(arrays["block_size_mm"]))},
+        },
+    }
+    info["wall_time_s"] = {"block_models": t_blocks, "total": time.time() - t0}
+    write_json(out / "sample.json", provenance(cfg, stage="build", seed=seed, counts=counts,
+                                               **info))
+    plot_sample(out / "sample.png", arrays, cfg.generation.gradation,
+                title=f"{cfg.name}: {counts['n_blocks']} blocks, {counts['n_balls']} balls, "
+                      f"porosity {info['porosity']:.3f}")
+    plot_porosity_curve(out / "porosity_curve.png", info["porosity_curve"],
+                        cfg.soil.target_porosity, info["soil_threshold_pct"],
+                        cfg.soil.paper_threshold_pct)
+    _log.info("sample written to %s", out)
+    return out / "sample.npz"

@@ -1,0 +1,252 @@
+"""Export a self-contained YADE run directory (``spec.json``, scripts, ``sample.npz``).
+
+The directory runs by hand with ``yade -n -j2 -x run_dst.py`` (or in Docker): every number
+the YADE script needs is in ``spec.json`` in SI units, already mapped to YADE's terms
+(:mod:`srmyade.run.materials`).
+"""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from srmyade.config import VARIANTS, Config
+from srmyade.errors import InputError
+from srmyade.provenance import provenance, write_json
+from srmyade.run.materials import yade_materials
+
+__all__ = ["export_dst", "export_ucs", "shear_velocity_from_inertial", "find_sample",
+           "SCRIPTS", "SPEC_VERSION"]
+
+SPEC_VERSION = 1
+SCRIPTS = {"dst": "run_dst.py", "ucs": "run_ucs.py"}
+_COMMON = "srm_common.py"
+
+
+def shear_velocity_from_inertial(inertial_number: float, *, height: float, diameter: float,
+                                 density: float, normal_stress_pa: float) -> float:
+    """Shear velocity giving an inertial number: v = I H / (d sqrt(rho / sigma)) (m/s).
+
+    Notes
+    -----
+    I = gamma_dot d sqrt(rho / sigma) with the macroscopic shear rate gamma_dot = v / H
+    (H the sample height, d the mean grain diameter, rho the grain density, sigma the normal
+    stress); I < 1e-3 is quasi-static (GDR MiDi 2004; da Cruz et al. 2005).
+    """
+    if min(inertial_number, height, diameter, density, normal_stress_pa) <= 0:
+        raise InputError("inertial number, height, grain diameter, density and normal stress "
+                         "must all be > 0")
+    return inertial_number * height / (diameter * math.sqrt(density / normal_stress_pa))
+
+
+def find_sample(sample_dir: str | Path) -> Path:
+    """The ``sample.npz`` of a sample directory (or the file itself).
+
+    Raises
+    ------
+    InputError
+        If there is none, with the command that makes one.
+    """
+    p = Path(sample_dir)
+    cand = p if p.suffix == ".npz" else p / "sample.npz"
+    if not cand.is_file():
+        raise InputError(f"no sample.npz in {p}: build one with `srmyade build CONFIG.yaml --out {p}`")
+    return cand
+
+
+def _sample_stats(path: Path, variant: str) -> dict:
+    with np.load(path, allow_pickle=False) as d:
+        need = ("ball_pos", "ball_radius", "ball_owner", "box_diameter", "box_height",
+                "box_split_z", "box_floor_z")
+        miss = [k for k in need if k not in d.files]
+        if miss:
+            raise InputError(f"{path} lacks {', '.join(miss)}: rebuild it with `srmyade build`")
+        rad = np.asarray(d["ball_radius"], float)
+        own = np.asarray(d["ball_owner"], int)
+        void = np.asarray(d["ball_in_void"], bool) if "ball_in_void" in d.files else np.zeros(len(rad), bool)
+        keep = {"soil": own == -1, "intact": np.ones(len(rad), bool)}.get(variant, ~void)
+        soil = own == -1
+        if not np.any(keep):
+            raise InputError(f"{path}: variant {variant!r} keeps no balls")
+        return {
+            "n_balls": int(keep.sum()), "n_soil": int(soil.sum()), "n_blocks": int(len(np.unique(own[own >= 0]))),
+            "d_mean": float(2 * np.mean(rad[soil] if np.any(soil) else rad)),
+            "box_diameter": float(d["box_diameter"]), "box_height": float(d["box_height"]),
+            "sample_height": float(np.max(np.asarray(d["ball_pos"])[keep, 2] + rad[keep])
+                                   - float(d["box_floor_z"])),
+            "has_blocks": bool(np.any(own[keep] >= 0)),
+        }
+
+
+def _copy_scripts(out: Path, script: str) -> None:
+    src = resources.files("srmyade.yade_scripts")
+    for name in (script, _COMMON):
+        with resources.as_file(src.joinpath(name)) as f:
+            shutil.copyfile(f, out / name)
+
+
+def _copy_sample(sample: Path, out: Path) -> None:
+    dst = out / "sample.npz"
+    if dst.exists() and dst.resolve() == sample.resolve():
+        return
+    shutil.copyfile(sample, dst)
+
+
+def _check_common(variant: str, out_dir) -> None:
+    if variant not in VARIANTS:
+        raise InputError(f"unknown variant {variant!r}: use one of {', '.join(VARIANTS)}")
+    if out_dir is None:
+        raise InputError("no output directory: pass --out DIR")
+
+
+def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
+               normal_stress_kpa: float, cfg: Config, threads: int | None = None) -> Path:
+    """Write a direct-shear run directory.
+
+    Parameters
+    ----------
+    sample_dir : path
+        Sample directory holding ``sample.npz`` (or the file).
+    out_dir : path
+        Run directory to create.
+    variant : {"fractured", "intact", "unbreakable", "soil"}
+    normal_stress_kpa : float
+        Target normal stress (> 0).
+    cfg : Config
+        Materials (Tables 3-4) and ``cfg.dst`` numerics.
+    threads : int, optional
+        Recorded in the spec (the runner passes ``-j``).
+
+    Returns
+    -------
+    Path
+        The run directory.
+
+    Raises
+    ------
+    InputError
+        Missing sample, unknown variant, non-positive stress.
+
+    Notes
+    -----
+    Shear displacement = ``cfg.dst.shear_strain`` x box diameter (10 % = 56 mm in the paper box).
+    Shear velocity from the inertial number (:func:`shear_velocity_from_inertial`, H = sample
+    height, d = mean soil diameter, rho = soil density) unless ``cfg.dst.shear_velocity_m_s``.
+    """
+    _check_common(variant, out_dir)
+    if not (isinstance(normal_stress_kpa, (int, float)) and normal_stress_kpa > 0):
+        raise InputError(f"normal stress {normal_stress_kpa!r} kPa: must be > 0 (e.g. --normal-stress-kpa 100)")
+    sample = find_sample(sample_dir)
+    st = _sample_stats(sample, variant)
+    dst = cfg.dst
+    sigma = float(normal_stress_kpa) * 1e3
+    mats = yade_materials(cfg.materials)
+    rho = mats["soil"]["density"] if st["n_soil"] else mats["block"]["density"]
+    v_from_i = shear_velocity_from_inertial(dst.inertial_number, height=st["sample_height"],
+                                            diameter=st["d_mean"], density=rho, normal_stress_pa=sigma)
+    v = dst.shear_velocity_m_s if dst.shear_velocity_m_s is not None else v_from_i
+    dampings = {round(cfg.materials.soil.damping, 9), round(cfg.materials.block.damping, 9),
+                round(cfg.materials.clump.damping, 9)}
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _copy_scripts(out, SCRIPTS["dst"])
+    _copy_sample(sample, out)
+    spec = {
+        "spec_version": SPEC_VERSION, "test": "dst", "variant": variant,
+        "normal_stress_kpa": float(normal_stress_kpa), "normal_stress_pa": sigma,
+        "sample": "sample.npz", "materials": mats,
+        "box": {"ring_segments": dst.ring_segments},
+        "numerics": {
+            "timestep_safety": dst.timestep_safety, "damping": max(dampings),
+            "gravity": dst.gravity_m_s2, "servo_gain": dst.servo_gain,
+            "servo_max_velocity": dst.servo_max_velocity_m_s,
+            "stress_tolerance": dst.stress_tolerance,
+            "consolidation_unbalanced": dst.consolidation_unbalanced,
+            "max_consolidation_steps": dst.max_consolidation_steps,
+            "shear_displacement": dst.shear_strain * st["box_diameter"],
+            "shear_velocity": v, "shear_velocity_from_inertial": v_from_i,
+            "inertial_number": dst.inertial_number,
+            "record_interval": dst.record_interval_mm * 1e-3,
+            "servo_interval_steps": dst.servo_interval_steps,
+            "crack_interval_steps": dst.crack_interval_steps,
+            "patch_interval_steps": dst.patch_interval_steps,
+            "check_interval_steps": dst.check_interval_steps,
+            "ke_limit_factor": dst.ke_limit_factor,
+            "max_inertial_number": dst.quasi_static_inertial_limit,
+            "max_unbalanced_force": dst.quasi_static_unbalanced_limit,
+        },
+        "output": {"rotation_snapshots_mm": list(dst.rotation_snapshots_mm),
+                   "checkpoint_minutes": dst.checkpoint_minutes,
+                   "checkpoint_interval_mm": dst.checkpoint_interval_mm, "vtk": dst.vtk},
+        "threads": threads or dst.threads,
+        "sample_stats": st,
+        "provenance": provenance(cfg, sample=str(sample.resolve())),
+    }
+    if len(dampings) > 1:
+        spec["warnings"] = [f"materials have different dampings {sorted(dampings)}; YADE's "
+                            f"NewtonIntegrator has one: using {max(dampings)}"]
+    write_json(out / "spec.json", spec)
+    return out
+
+
+def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, block: int | None = None,
+               variant: str = "fractured", rate_m_s: float = 0.01, max_strain: float = 0.1,
+               threads: int | None = None) -> Path:
+    """Write a single-block compression run directory (Fig. 15b-d): one block between plates.
+
+    Parameters
+    ----------
+    block : int, optional
+        Block index (``ball_owner``); default the block with the most balls.
+    variant : {"fractured", "intact"}
+        Ball/bond set of the block.
+    rate_m_s : float
+        Top-plate speed (quasi-static when the block's inertial time is short).
+    max_strain : float
+        Stop at this axial strain of the block height (or at a 50 % post-peak force drop).
+    """
+    _check_common(variant, out_dir)
+    if variant not in ("fractured", "intact"):
+        raise InputError(f"ucs variant {variant!r}: use fractured or intact (a block of bonded balls)")
+    if rate_m_s <= 0 or not 0 < max_strain < 1:
+        raise InputError("rate_m_s must be > 0 and max_strain in (0, 1)")
+    sample = find_sample(sample_dir)
+    with np.load(sample, allow_pickle=False) as d:
+        own = np.asarray(d["ball_owner"], int)
+    blocks, counts = np.unique(own[own >= 0], return_counts=True)
+    if not len(blocks):
+        raise InputError(f"{sample} has no block balls: the UCS test needs a block")
+    if block is None:
+        block = int(blocks[np.argmax(counts)])
+    elif block not in set(blocks.tolist()):
+        raise InputError(f"block {block} not in {sample}: blocks are 0..{int(blocks.max())}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _copy_scripts(out, SCRIPTS["ucs"])
+    _copy_sample(sample, out)
+    dst = cfg.dst
+    spec = {
+        "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
+        "sample": "sample.npz", "materials": yade_materials(cfg.materials),
+        "numerics": {"timestep_safety": dst.timestep_safety, "damping": cfg.materials.block.damping,
+                     "gravity": 0.0, "rate": rate_m_s, "max_strain": max_strain,
+                     "record_interval_steps": 50, "crack_interval_steps": dst.crack_interval_steps,
+                     "post_peak_drop": 0.5},
+        "threads": threads or dst.threads,
+        "provenance": provenance(cfg, sample=str(sample.resolve())),
+    }
+    write_json(out / "spec.json", spec)
+    return out
+
+
+def read_spec(run_dir: str | Path) -> dict:
+    """``spec.json`` of a run directory (InputError if absent)."""
+    p = Path(run_dir) / "spec.json"
+    if not p.is_file():
+        raise InputError(f"{p} not found: {run_dir} is not a run directory (export one with "
+                         "`srmyade run dst SAMPLE_DIR --normal-stress-kpa S --out DIR --no-run`)")
+    return json.loads(p.read_text())

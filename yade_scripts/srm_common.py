@@ -1,0 +1,557 @@
+"""Shared YADE-side helpers of the srmyade run scripts (``run_dst.py``, ``run_ucs.py``).
+
+Runs inside YADE's own Python (Debian ``/usr/bin/python3.11``): stdlib, numpy and yade only.
+The front-end copies this file into every run directory next to the script, so a run
+directory is self-contained.
+
+Contents, in the order a script uses them:
+
+* :func:`read_spec`, :func:`load_variant` -- ``spec.json`` and the ball set of a variant;
+* :func:`make_materials`, :func:`add_balls`, :func:`make_engines` -- the YADE scene;
+* :func:`make_bonds`, :class:`BondTracker` -- bonds inside blocks, tensile/shear cracks;
+* :class:`SoilBlockPatcher` -- per-pair stiffness / rolling of soil-block contacts;
+* :class:`CsvRecorder`, :func:`write_json`, :func:`progress` -- outputs;
+* :func:`check_divergence` -- NaN, kinetic-energy blow-up, balls leaving the box;
+* :func:`save_checkpoint`, :func:`load_checkpoint` -- ``O.save`` + JSON side-car.
+
+The simulation is driven from Python with ``O.step()`` (``O.run(n, True)`` costs ~50 ms per
+call in 2023.02a and a ``PyRunner`` ~0.25 ms per call), so all control code runs between
+steps, at the intervals given in ``spec["numerics"]``.
+
+Units: SI inside; CSV columns carry their unit (mm, kPa, kN).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from yade import O, utils  # noqa: F401  (O is the YADE Omega singleton)
+import yade
+
+SOIL = -1
+VARIANTS = ("fractured", "intact", "unbreakable", "soil")
+DIVERGED_EXIT_CODE = 3
+
+
+class SpecError(Exception):
+    """A run directory is incomplete or inconsistent; the message names the fix."""
+
+
+# --------------------------------------------------------------------------- spec and sample
+def read_spec(run_dir="."):
+    """Read and check ``spec.json`` of a run directory.
+
+    Raises
+    ------
+    SpecError
+        Missing file, unknown variant, non-positive normal stress, missing sample.
+    """
+    path = os.path.join(run_dir, "spec.json")
+    if not os.path.isfile(path):
+        raise SpecError("%s not found: export the run directory with `srmyade run dst ... --no-run`"
+                        % path)
+    with open(path) as fh:
+        spec = json.load(fh)
+    variant = spec.get("variant")
+    if variant not in VARIANTS:
+        raise SpecError("spec.json variant = %r: must be one of %s" % (variant, ", ".join(VARIANTS)))
+    if spec.get("test", "dst") == "dst" and not float(spec.get("normal_stress_pa", 0)) > 0:
+        raise SpecError("spec.json normal_stress_pa = %r: must be > 0 (Pa)"
+                        % spec.get("normal_stress_pa"))
+    sample = os.path.join(run_dir, spec.get("sample", "sample.npz"))
+    if not os.path.isfile(sample):
+        raise SpecError("sample file %s not found: copy the sample.npz of the sample directory "
+                        "into the run directory or re-export it" % sample)
+    return spec
+
+
+def load_variant(path, variant):
+    """Ball set of one variant from ``sample.npz``.
+
+    Parameters
+    ----------
+    path : str
+        ``sample.npz``.
+    variant : str
+        ``fractured`` (void balls dropped, ``bonds``), ``intact`` (all balls, ``bonds_intact``),
+        ``unbreakable`` (void balls dropped, one clump per block, no bonds), ``soil``
+        (only owner -1 balls).
+
+    Returns
+    -------
+    dict
+        ``pos (n,3)``, ``radius (n)``, ``owner (n)``, ``bonds (m,2)`` re-indexed into the kept
+        balls (only pairs inside one block), ``dropped_bonds`` (pairs across blocks or with
+        soil that were removed), ``index (n)`` (row in the file), and the box scalars.
+    """
+    d = np.load(path, allow_pickle=False)
+    need = ("ball_pos", "ball_radius", "ball_owner", "box_diameter", "box_height",
+            "box_split_z", "box_floor_z")
+    miss = [k for k in need if k not in d.files]
+    if miss:
+        raise SpecError("%s lacks arrays %s; rebuild the sample with `srmyade build`"
+                        % (path, ", ".join(miss)))
+    pos = np.asarray(d["ball_pos"], float)
+    rad = np.asarray(d["ball_radius"], float)
+    own = np.asarray(d["ball_owner"], int)
+    n = len(rad)
+    if pos.shape != (n, 3) or own.shape != (n,):
+        raise SpecError("%s: ball_pos, ball_radius and ball_owner disagree in length" % path)
+    if not (np.all(np.isfinite(pos)) and np.all(rad > 0)):
+        raise SpecError("%s: ball positions must be finite and radii > 0" % path)
+    void = np.asarray(d["ball_in_void"], bool) if "ball_in_void" in d.files else np.zeros(n, bool)
+    if variant == "soil":
+        keep = own == SOIL
+        pairs = np.zeros((0, 2), int)
+    elif variant == "intact":
+        keep = np.ones(n, bool)
+        key = "bonds_intact" if "bonds_intact" in d.files else "bonds"
+        pairs = np.asarray(d[key], int).reshape(-1, 2)
+    elif variant == "fractured":
+        keep = ~void
+        pairs = np.asarray(d["bonds"], int).reshape(-1, 2) if "bonds" in d.files else np.zeros((0, 2), int)
+    elif variant == "unbreakable":
+        keep = ~void
+        pairs = np.zeros((0, 2), int)
+    else:
+        raise SpecError("unknown variant %r: must be one of %s" % (variant, ", ".join(VARIANTS)))
+    if len(pairs) and (pairs.min() < 0 or pairs.max() >= n):
+        raise SpecError("%s: bond indices outside 0..%d" % (path, n - 1))
+    if len(pairs):
+        ok = keep[pairs[:, 0]] & keep[pairs[:, 1]]
+        if not np.all(ok):
+            raise SpecError("%s: %d bonds of variant %s reference balls that the variant drops "
+                            "(ball_in_void); rebuild the sample" % (path, int((~ok).sum()), variant))
+        same = (own[pairs[:, 0]] == own[pairs[:, 1]]) & (own[pairs[:, 0]] >= 0)
+        same &= pairs[:, 0] != pairs[:, 1]
+    else:
+        same = np.zeros(0, bool)
+    index = np.flatnonzero(keep)
+    new = -np.ones(n, int)
+    new[index] = np.arange(len(index))
+    bonds = new[pairs[same]] if len(pairs) else np.zeros((0, 2), int)
+    if len(bonds):  # unique unordered pairs
+        bonds = np.unique(np.sort(bonds, axis=1), axis=0)
+    return {
+        "pos": pos[index], "radius": rad[index], "owner": own[index], "bonds": bonds,
+        "dropped_bonds": int(len(pairs) - int(same.sum())), "index": index,
+        "box_diameter": float(d["box_diameter"]), "box_height": float(d["box_height"]),
+        "box_split_z": float(d["box_split_z"]), "box_floor_z": float(d["box_floor_z"]),
+    }
+
+
+# --------------------------------------------------------------------------- materials
+def _cohfrict(m, cohesive):
+    return yade.wrapper.CohFrictMat(
+        young=float(m["young"]), poisson=float(m["poisson"]), density=float(m["density"]),
+        frictionAngle=float(m["friction_angle"]), isCohesive=bool(cohesive),
+        normalCohesion=float(m.get("normal_cohesion", 0.0)),
+        shearCohesion=float(m.get("shear_cohesion", 0.0)),
+        momentRotationLaw=True, etaRoll=float(m.get("eta_roll", 0.0)),
+        alphaKr=float(m.get("alpha_kr", 0.25)), alphaKtw=0.0, etaTwist=-1.0, fragile=True,
+        label=str(m.get("label", "")))
+
+
+def make_materials(spec):
+    """Append the YADE materials of ``spec["materials"]``; return ``{name: material id}``.
+
+    ``soil``, ``block`` (bond strengths in ``normal_cohesion``/``shear_cohesion``, Pa, used
+    only by :func:`make_bonds`), ``clump`` (members of rigid blocks) are ``CohFrictMat`` with
+    the moment law on; ``wall`` is a ``FrictMat`` (walls dispatch to FrictPhys).
+    """
+    mats = spec["materials"]
+    ids = {}
+    for name in ("soil", "block", "clump"):
+        m = dict(mats[name])
+        m["label"] = name
+        ids[name] = O.materials.append(_cohfrict(m, cohesive=(name == "block")))
+    w = mats["wall"]
+    ids["wall"] = O.materials.append(yade.wrapper.FrictMat(
+        young=float(w["young"]), poisson=float(w.get("poisson", 0.5)),
+        density=float(w.get("density", 7800.0)), frictionAngle=float(w["friction_angle"]),
+        label="wall"))
+    return ids
+
+
+def add_balls(sample, mat_ids, *, clumps=False):
+    """Add the balls of a variant; with ``clumps`` each block becomes one rigid clump.
+
+    Returns
+    -------
+    dict
+        ``ball_ids (n)`` YADE body id of every ball (same order as ``sample``), ``clump_ids``
+        (list, one per block when ``clumps``), ``owner_of_body`` (array indexed by body id:
+        -1 soil, k block k, -2 not a ball).
+    """
+    pos, rad, own = sample["pos"], sample["radius"], sample["owner"]
+    ids = np.zeros(len(rad), int)
+    soil = np.flatnonzero(own == SOIL)
+    blocks = np.flatnonzero(own >= 0)
+    for i in soil:
+        ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["soil"]))
+    clump_ids = []
+    if clumps:
+        for k in np.unique(own[blocks]):
+            members = np.flatnonzero(own == k)
+            spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["clump"])
+                       for i in members]
+            if len(spheres) == 1:
+                ids[members[0]] = O.bodies.append(spheres[0])
+                continue
+            cid, mids = O.bodies.appendClumped(spheres)
+            ids[members] = mids
+            clump_ids.append(int(cid))
+    else:
+        for i in blocks:
+            ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["block"]))
+    return {"ball_ids": ids, "clump_ids": clump_ids}
+
+
+def owner_lookup(ball_ids, owner, n_bodies):
+    """Array indexed by body id: ball owner (-1 soil, k >= 0 block k), -2 for non-balls."""
+    look = np.full(int(n_bodies), -2, int)
+    look[np.asarray(ball_ids, int)] = owner
+    return look
+
+
+def make_engines(spec, *, with_facets=True):
+    """The engine list: collider, dispatch for spheres/facets/walls, the two laws, Newton.
+
+    Ball-ball contacts: ``Ig2_Sphere_Sphere_ScGeom6D`` + ``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys``
+    + ``Law2_ScGeom6D_CohFrictPhys_CohesionMoment(always_use_moment_law=True,
+    useIncrementalForm=True)`` (rolling resistance on every ball contact). Ball-boundary:
+    FrictPhys + Cundall-Strack. Functors are only added for the body types present.
+    """
+    num = spec["numerics"]
+    bounds = [yade.wrapper.Bo1_Sphere_Aabb(aabbEnlargeFactor=1.0, label="bo1s"),
+              yade.wrapper.Bo1_Wall_Aabb()]
+    ig2 = [yade.wrapper.Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=1.0, label="ig2ss"),
+           yade.wrapper.Ig2_Wall_Sphere_ScGeom()]
+    if with_facets:
+        bounds.append(yade.wrapper.Bo1_Facet_Aabb())
+        ig2.append(yade.wrapper.Ig2_Facet_Sphere_ScGeom6D())
+    g = float(num.get("gravity", 9.81))
+    return [
+        yade.wrapper.ForceResetter(),
+        yade.wrapper.InsertionSortCollider(bounds, label="collider"),
+        yade.wrapper.InteractionLoop(
+            ig2,
+            [yade.wrapper.Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(label="ip2coh"),
+             yade.wrapper.Ip2_FrictMat_FrictMat_FrictPhys()],
+            [yade.wrapper.Law2_ScGeom6D_CohFrictPhys_CohesionMoment(
+                always_use_moment_law=True, useIncrementalForm=True, label="law2coh"),
+             yade.wrapper.Law2_ScGeom_FrictPhys_CundallStrack()]),
+        yade.wrapper.NewtonIntegrator(damping=float(num["damping"]), gravity=(0, 0, -g),
+                                      label="newton"),
+    ]
+
+
+def critical_timestep(sample, spec):
+    """P-wave critical time step of the stiffest ball: min r * sqrt(rho / E_eff).
+
+    ``E_eff`` is the largest YADE modulus a ball meets (its own, and the soil-block pair
+    modulus for balls that can touch the other kind). Same formula as ``utils.PWaveTimeStep``.
+    """
+    mats = spec["materials"]
+    rad, own = sample["radius"], sample["owner"]
+    clumps = spec["variant"] == "unbreakable"
+    has_blocks = bool(np.any(own >= 0))
+    e_sb = float(mats["soil_block"]["young"]) if has_blocks else 0.0
+    out = np.inf
+    for sel, name in ((own == SOIL, "soil"), (own >= 0, "clump" if clumps else "block")):
+        if not np.any(sel):
+            continue
+        m = mats[name]
+        e = max(float(m["young"]), e_sb)
+        out = min(out, float(np.min(rad[sel])) * math.sqrt(float(m["density"]) / e))
+    return out
+
+
+# --------------------------------------------------------------------------- bonds and cracks
+def make_bonds(bonds, ball_ids, spec):
+    """Create exactly the listed bonded pairs (``utils.createInteraction``), as CohFrictPhys.
+
+    Each bond gets ``normalAdhesion = normal_cohesion * min(R1, R2)**2`` and ``shearAdhesion =
+    shear_cohesion * min(R1, R2)**2`` (N; the law's limits), ``unp = penetrationDepth`` so a bond
+    made across a gap starts force-free, and an unlimited bending moment while intact
+    (``maxRollPl = -1``). Pairs in different blocks never reach here (see :func:`load_variant`).
+
+    Returns
+    -------
+    list of (id1, id2)
+        Body-id pairs of the bonds created, in order.
+    """
+    m = spec["materials"]["block"]
+    sn, ss = float(m["normal_cohesion"]), float(m["shear_cohesion"])
+    out = []
+    for a, b in bonds:
+        ia, ib = int(ball_ids[a]), int(ball_ids[b])
+        i = utils.createInteraction(ia, ib)
+        ph, ge = i.phys, i.geom
+        rmin = min(O.bodies[ia].shape.radius, O.bodies[ib].shape.radius)
+        ph.cohesionBroken = False
+        ph.normalAdhesion = sn * rmin ** 2
+        ph.shearAdhesion = ss * rmin ** 2
+        ph.unp = ge.penetrationDepth
+        ph.maxRollPl = -1.0
+        ph.fragile = True
+        out.append((ia, ib))
+    return out
+
+
+class BondTracker:
+    """Follows every intact bond; a vanished interaction is a tensile crack, a bond whose
+    ``cohesionBroken`` flag is set is a shear crack. Each bond is reported once.
+
+    A shear-broken bond that also separates within one check interval reads as tensile;
+    the interval (``numerics.crack_interval_steps``) is kept short to make that rare.
+    """
+
+    def __init__(self, pairs, owner_of_body):
+        self.pairs = [tuple(map(int, p)) for p in pairs]
+        self.owner_of_body = owner_of_body
+        self.refs = [O.interactions[a, b] for a, b in self.pairs]
+        self.alive = list(range(len(self.pairs)))
+        self.n_tensile = 0
+        self.n_shear = 0
+
+    @classmethod
+    def restore(cls, pairs, alive, counts, owner_of_body):
+        """Rebuild after ``O.load`` from the side-car (pairs still intact, counters)."""
+        t = cls.__new__(cls)
+        t.pairs = [tuple(map(int, p)) for p in pairs]
+        t.owner_of_body = owner_of_body
+        t.refs = [None] * len(t.pairs)
+        t.alive = list(map(int, alive))
+        for k in t.alive:
+            a, b = t.pairs[k]
+            t.refs[k] = O.interactions[a, b]
+        t.n_tensile, t.n_shear = int(counts[0]), int(counts[1])
+        return t
+
+    def check(self):
+        """Return the new cracks as ``[(type, id1, id2, block)]`` and drop them from the set."""
+        new, keep = [], []
+        for k in self.alive:
+            ref = self.refs[k]
+            if not ref.isReal:
+                kind = "tensile"
+            elif ref.phys.cohesionBroken:
+                kind = "shear"
+                ref.phys.maxRollPl = 0.0  # a broken bond keeps no moment (block-block: no rolling)
+            else:
+                keep.append(k)
+                continue
+            a, b = self.pairs[k]
+            new.append((kind, a, b, int(self.owner_of_body[a])))
+        self.alive = keep
+        for kind, *_ in new:
+            if kind == "tensile":
+                self.n_tensile += 1
+            else:
+                self.n_shear += 1
+        return new
+
+    def state(self):
+        """JSON-able state for checkpoints."""
+        return {"alive": self.alive, "counts": [self.n_tensile, self.n_shear]}
+
+
+def crack_rows(cracks, extra):
+    """Rows for ``cracks.csv``: mid-point of the two balls at detection, in mm."""
+    rows = []
+    for kind, a, b, blk in cracks:
+        pa, pb = O.bodies[a].state.pos, O.bodies[b].state.pos
+        rows.append(dict(extra, x_mm=500.0 * (pa[0] + pb[0]), y_mm=500.0 * (pa[1] + pb[1]),
+                         z_mm=500.0 * (pa[2] + pb[2]), type=kind, block=blk, ball1=a, ball2=b))
+    return rows
+
+
+# --------------------------------------------------------------------------- soil-block pairs
+class SoilBlockPatcher:
+    """Give soil-block ball contacts their own Table 3 parameters.
+
+    ``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys`` mixes materials (kn = 2E1R1E2R2/(E1R1+E2R2),
+    rolling limit min(etaRoll_i R_i)); the soil-block pair needs E_sb, mu_sb (``MatchMaker`` on
+    friction, set on the Ip2) and mu_r,sb. Every ``interval`` steps the new soil-block
+    interactions are found and patched: ``kn = 2 E_sb R1 R2/(R1+R2)``, ``ks = (ks/kn)_sb kn``,
+    ``kr = alpha_kr ks R1 R2``, ``maxRollPl = mu_r,sb R1 R2/(R1+R2)``. The current normal force
+    is kept when kn changes (``unp = un - kn_old/kn_new (un - unp)``), shear force and moment
+    are incremental and kept as they are. A patched contact is recognised by its ``kn``.
+    """
+
+    def __init__(self, spec, owner_of_body, radius_of_body):
+        sb = spec["materials"]["soil_block"]
+        self.E = float(sb["young"])
+        self.ratio = float(sb["poisson"])
+        self.mu_r = float(sb["rolling"])
+        self.alpha_kr = float(sb.get("alpha_kr", 0.25))
+        self.owner = [int(v) for v in owner_of_body]  # lists index faster than numpy
+        self.radius = [float(v) for v in radius_of_body]
+        self.n_patched = 0
+
+    def patch_all(self):
+        """Scan the interactions and patch the unpatched soil-block ones; return how many."""
+        own, rad = self.owner, self.radius
+        n = 0
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            a, b = i.id1, i.id2
+            oa, ob = own[a], own[b]
+            if oa < -1 or ob < -1 or (oa == SOIL) == (ob == SOIL):
+                continue
+            ph = i.phys
+            r1, r2 = rad[a], rad[b]
+            kn = 2.0 * self.E * r1 * r2 / (r1 + r2)
+            if abs(ph.kn - kn) <= 1e-9 * kn:
+                continue
+            un = i.geom.penetrationDepth
+            ph.unp = un - (ph.kn / kn) * (un - ph.unp)
+            ph.kn = kn
+            ph.ks = self.ratio * kn
+            ph.kr = self.alpha_kr * ph.ks * r1 * r2
+            ph.ktw = 0.0
+            ph.maxRollPl = self.mu_r * r1 * r2 / (r1 + r2)
+            n += 1
+        self.n_patched += n
+        return n
+
+
+def soil_block_friction(ip2, mat_ids, spec):
+    """Set the soil-block (and soil-clump) friction angle on the Ip2 with a MatchMaker."""
+    phi = float(spec["materials"]["soil_block"]["friction_angle"])
+    ip2.frictAngle = yade.wrapper.MatchMaker(
+        matches=((mat_ids["soil"], mat_ids["block"], phi), (mat_ids["soil"], mat_ids["clump"], phi)),
+        algo="min")
+
+
+# --------------------------------------------------------------------------- outputs
+class CsvRecorder:
+    """Append rows to a CSV with fixed columns (flushed each row, so a kill loses nothing)."""
+
+    def __init__(self, path, columns, *, keep_rows=None):
+        self.path, self.columns = path, list(columns)
+        if keep_rows is None or not os.path.isfile(path):
+            with open(path, "w", newline="") as fh:
+                csv.writer(fh).writerow(self.columns)
+            self.n = 0
+        else:  # resume: keep the first keep_rows data rows
+            with open(path) as fh:
+                lines = fh.read().splitlines()
+            lines = lines[:1 + int(keep_rows)]
+            with open(path, "w") as fh:
+                fh.write("\n".join(lines) + "\n")
+            self.n = len(lines) - 1
+        self.fh = open(path, "a", newline="")
+        self.w = csv.DictWriter(self.fh, fieldnames=self.columns, extrasaction="ignore")
+
+    def add(self, row):
+        out = {}
+        for k in self.columns:
+            v = row.get(k, "")
+            out[k] = ("%.10g" % v) if isinstance(v, float) else v
+        self.w.writerow(out)
+        self.fh.flush()
+        self.n += 1
+
+    def close(self):
+        self.fh.close()
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _jsonable(v.tolist())
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def write_json(path, data):
+    """Write JSON atomically (temp file + rename)."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as fh:
+        json.dump(_jsonable(data), fh, indent=2)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def progress(fraction, message):
+    """One progress line for the runner: ``SRMYADE_PROGRESS <fraction> <message>``."""
+    print("SRMYADE_PROGRESS %.4f %s" % (min(max(fraction, 0.0), 1.0), message))
+    sys.stdout.flush()
+
+
+# --------------------------------------------------------------------------- numerics
+def overlap_area(radius, d):
+    """Area of the overlap of two circles of equal ``radius`` offset by ``d`` (m^2).
+
+    A = 2 R^2 acos(d / 2R) - (d / 2) sqrt(4 R^2 - d^2); A(0) = pi R^2.
+    """
+    d = abs(float(d))
+    if d >= 2 * radius:
+        return 0.0
+    return 2 * radius ** 2 * math.acos(d / (2 * radius)) - 0.5 * d * math.sqrt(4 * radius ** 2 - d * d)
+
+
+def check_divergence(limits):
+    """Return a reason string if the scene diverged, else ``None``.
+
+    ``limits``: ``ke_max`` (J), ``lo``/``hi`` (3-vectors, m) bounding every ball centre.
+    """
+    ke = utils.kineticEnergy()
+    if not math.isfinite(ke):
+        return "kinetic energy is not finite (NaN/inf)"
+    if ke > limits["ke_max"]:
+        return "kinetic energy %.3g J exceeds %.3g J" % (ke, limits["ke_max"])
+    lo, hi = utils.aabbExtrema(0.0, True)
+    for k in range(3):
+        if not (math.isfinite(lo[k]) and math.isfinite(hi[k])):
+            return "ball positions are not finite"
+        if lo[k] < limits["lo"][k] or hi[k] > limits["hi"][k]:
+            return ("balls left the box (axis %s: %.4g..%.4g m, allowed %.4g..%.4g m)"
+                    % ("xyz"[k], lo[k], hi[k], limits["lo"][k], limits["hi"][k]))
+    return None
+
+
+# --------------------------------------------------------------------------- checkpoints
+def save_checkpoint(run_dir, state):
+    """``O.save`` the scene and write the JSON side-car (Python state); return the scene path."""
+    scene = os.path.join(run_dir, "checkpoint.yade.gz")
+    tmp = os.path.join(run_dir, "checkpoint.tmp.yade.gz")
+    O.save(tmp)
+    os.replace(tmp, scene)
+    state = dict(state, scene="checkpoint.yade.gz", iter=O.iter, time=O.time,
+                 saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+    write_json(os.path.join(run_dir, "checkpoint.json"), state)
+    return scene
+
+
+def load_checkpoint(run_dir):
+    """``O.load`` the last checkpoint; return its side-car dict.
+
+    Raises
+    ------
+    SpecError
+        No checkpoint in the run directory.
+    """
+    side = os.path.join(run_dir, "checkpoint.json")
+    if not os.path.isfile(side):
+        raise SpecError("no checkpoint.json in %s: the run never reached its first checkpoint; "
+                        "start it afresh" % os.path.abspath(run_dir))
+    with open(side) as fh:
+        state = json.load(fh)
+    O.load(os.path.join(run_dir, state["scene"]))
+    return state
