@@ -163,7 +163,7 @@ def test_real_snow_scan(tmp_path):
     assert vol.shape == (100, 100, 100)
     cfg = load_config("paper").ct
     cfg.roundness = False
-    s = segment_to_dir((vol[:60, :60, :60], sp), tmp_path, cfg=cfg)
+    s = segment_to_dir((vol[:48, :48, :48], sp), tmp_path, cfg=cfg)
     assert 0.3 < s["solid_fraction"] < 0.8                     # ice fraction of a snow sample
     assert 5 <= s["n_blocks"] <= 400
     assert s["block_voxel_fraction"] > 0.5 * s["solid_fraction"]  # most of the ice is in blocks

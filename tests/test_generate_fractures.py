@@ -85,8 +85,10 @@ def test_eq18_counts():
 def test_orientation_axes_roundtrip_angles():
     rng = np.random.default_rng(3)
     th, ga = rng.uniform(0, 180, 500), rng.uniform(0, 180, 500)
-    sgn = rng.choice([-1.0, 1.0], 500)
-    u = orientation_axes(th, ga, sgn)
+    u = orientation_axes(th, ga)
+    from srmyade.morphology import fracture_orientation
+    back = np.array([fracture_orientation(np.array([[0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0]]), v) for v in u])
+    np.testing.assert_allclose(back, np.column_stack([th, ga]), atol=1e-7)
     np.testing.assert_allclose(np.linalg.norm(u, axis=1), 1.0)
     np.testing.assert_allclose(np.degrees(np.arccos(u[:, 2])), th, atol=1e-9)
     proj = u[:, :2] / np.linalg.norm(u[:, :2], axis=1, keepdims=True)

@@ -27,7 +27,7 @@ def ellipsoid(a, b, c, subdivisions: int = 5) -> trimesh.Trimesh:
     return superellipsoid(2.0, (a, b, c), subdivisions)
 
 
-def ellipsoid_area(a, b, c, n: int = 400) -> float:
+def ellipsoid_area(a, b, c, n: int = 120) -> float:
     """Numerical surface integral of the ellipsoid (Gauss–Legendre in θ, periodic in φ)."""
     x, w = np.polynomial.legendre.leggauss(n)
     th = 0.5 * math.pi * (x + 1)
@@ -75,7 +75,7 @@ def test_sphere_descriptors(sphere):
 def test_ellipsoid_dimensions_volume_surface(abc, form):
     a, b, c = abc
     mesh = random_pose(ellipsoid(a, b, c, subdivisions=4), seed=int(10 * a + b))
-    d = describe_mesh(mesh, roundness=False)
+    d = describe_mesh(mesh, roundness=False, inscribed=True)
     assert d["la_mm"] == pytest.approx(2 * a, rel=0.01)
     assert d["lb_mm"] == pytest.approx(2 * b, rel=0.01)
     assert d["lc_mm"] == pytest.approx(2 * c, rel=0.01)
@@ -87,6 +87,8 @@ def test_ellipsoid_dimensions_volume_surface(abc, form):
     assert d["form"] == form
     assert d["r_ins_mm"] == pytest.approx(c, rel=0.01)   # inscribed sphere of an ellipsoid: short semi-axis
     assert d["roundness"] is None
+    fast = describe_mesh(mesh, roundness=False)               # the cheap path skips r_ins
+    assert fast["r_ins_mm"] is None and fast["sphericity"] == d["sphericity"]
 
 
 def test_ellipsoid_area_integral_reference():

@@ -11,11 +11,13 @@ import pandas as pd
 import pytest
 
 from srmyade.cli import main
+from srmyade.config import load_config
 from srmyade.errors import InputError
 from srmyade.post import analyze, synthetic_curve, write_synthetic_run
 
 TRUE = {"fractured": (40.0, 30.0), "intact": (50.0, 34.0)}
 PNG = b"\x89PNG\r\n\x1a\n"
+FAST = load_config("paper", overrides={"post": {"dpi": 72}})  # smaller PNGs, same content
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +46,7 @@ def result(tmp_path_factory):
     lab = base / "lab.csv"
     pd.concat(rows).to_csv(lab, index=False)
     out = base / "report"
-    return analyze(dirs, out, lab_csv=lab), out
+    return analyze(dirs, out, lab_csv=lab, cfg=FAST), out
 
 
 def test_strength_csv_recovers_the_envelopes(result):
@@ -164,7 +166,7 @@ def test_single_run_without_optional_files(tmp_path):
     run = write_synthetic_run(tmp_path / "runs", variant="soil", normal_stress_kpa=100.0, record_mm=0.25)
     (run / "cracks.csv").unlink()
     (run / "yade.log").unlink()
-    res = analyze([run], tmp_path / "out")
+    res = analyze([run], tmp_path / "out", cfg=FAST)
     assert pd.read_csv(tmp_path / "out" / "strength.csv").empty
     assert any("soil: no Mohr-Coulomb fit" in n for n in res["notes"])
     assert res["bands"] == [] and "fig18_soil" not in res["figures"]

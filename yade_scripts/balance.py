@@ -22,7 +22,7 @@ from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
                           Bo1_Wall_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
                           Ig2_Facet_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
                           Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack,
-                          NewtonIntegrator, FrictMat)
+                          NewtonIntegrator, FrictMat, PyRunner)
 
 # ---------------------------------------------------------------- parameters
 with open("balance_spec.json") as fh:
@@ -59,8 +59,24 @@ for k in np.unique(owner[owner >= 0]):
     spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=block_mat) for i in members]
     cid, mids = O.bodies.appendClumped(spheres)
     ids[members] = mids
-for i in np.flatnonzero(owner < 0):
+soil = np.flatnonzero(owner < 0)
+for i in soil:
     ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=soil_mat))
+grow_start = float(spec.get("soil_growth_start", 0.7))
+grow_iter = int(spec.get("soil_growth_iter", 0.25 * max_iter))
+soil_ids = [int(ids[i]) for i in soil]
+soil_r = [float(rad[i]) for i in soil]
+
+
+def grow_soil():
+    """Soil radii grow from grow_start x to full size over grow_iter steps, so that the large
+    initial soil-block overlaps (Eq. 20, up to the threshold) are released gradually."""
+    f = min(1.0, grow_start + (1.0 - grow_start) * O.iter / float(max(grow_iter, 1)))
+    for b, r in zip(soil_ids, soil_r):
+        O.bodies[b].shape.radius = f * r
+
+
+grow_soil()
 
 R_facets = 0.5 * D / math.cos(math.pi / segments)  # facet mid-lines on the box radius
 O.bodies.append(geom.facetCylinder(center=(0, 0, 0.5 * H), radius=R_facets, height=H,
@@ -76,6 +92,7 @@ O.engines = [
                     [Ip2_FrictMat_FrictMat_FrictPhys()],
                     [Law2_ScGeom_FrictPhys_CundallStrack()]),
     NewtonIntegrator(damping=damping, gravity=(0, 0, 0)),
+    PyRunner(command="grow_soil()", iterPeriod=10, label="grower"),
 ]
 O.dt = dt_safety * utils.PWaveTimeStep()
 
@@ -95,15 +112,18 @@ t0 = time.time()
 status, unb = "max_iter", float("nan")
 print("SRMYADE_PROGRESS 0.0 balancing %d balls" % len(rad))
 sys.stdout.flush()
+grow_soil()
 while O.iter < max_iter:
     O.run(min(chunk, max_iter - O.iter), True)
     unb = utils.unbalancedForce()
     print("SRMYADE_PROGRESS %.4f iter %d unbalanced %.3g" % (O.iter / float(max_iter), O.iter, unb))
     sys.stdout.flush()
-    if unb == unb and unb < target_unb:
+    if O.iter >= grow_iter:
+        grower.dead = True
+    if O.iter >= grow_iter and unb == unb and unb < target_unb:
         status = "converged"
         break
-    if unb != unb and O.iter > chunk:  # nan: no contact left at all
+    if unb != unb and O.iter > max(chunk, grow_iter):  # nan: no contact left at all
         status = "converged"
         break
 

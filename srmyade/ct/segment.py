@@ -147,34 +147,46 @@ def _cut_at_contact_planes(regions: np.ndarray, filled: np.ndarray, sp: np.ndarr
         return regions
     surface = filled & ~ndi.binary_erosion(filled, structure=_FULL)
     out = regions.copy()
+    boxes = ndi.find_objects(regions)
     for (i, j) in pairs:
-        ri, rj = regions == i, regions == j
-        rim = surface & ((ri & ndi.binary_dilation(rj, structure=_FULL)) |
-                         (rj & ndi.binary_dilation(ri, structure=_FULL)))
-        pts = np.argwhere(rim) * sp
-        if len(pts) < 12:
-            continue
-        c = pts.mean(axis=0)
-        w, v = np.linalg.eigh(np.cov((pts - c).T))
-        if w[0] > 0.25 * w[1]:  # not planar: keep the watershed boundary
-            continue
-        normal = v[:, 0]
-        cj = np.argwhere(rj).mean(axis=0) * sp
-        if np.dot(cj - c, normal) < 0:
-            normal = -normal
-        rho = 4.0 * np.sqrt(((pts - c) ** 2).sum(axis=1)).max()
-        idx = np.argwhere(ri | rj)
-        x = idx * sp
-        near = ((x - c) ** 2).sum(axis=1) <= rho * rho
-        side = (x - c) @ normal > 0
-        sel = idx[near]
-        out[tuple(sel.T)] = np.where(side[near], j, i)
-        for lab_id, other in ((i, j), (j, i)):
-            parts, m = ndi.label(out == lab_id, structure=_FULL)
-            if m > 1:
-                sizes = np.bincount(parts.ravel())[1:]
-                out[(parts > 0) & (parts != int(np.argmax(sizes)) + 1)] = other
+        bi, bj = boxes[i - 1], boxes[j - 1]
+        box = tuple(slice(max(min(a.start, b.start) - 1, 0), max(a.stop, b.stop) + 1) for a, b in zip(bi, bj))
+        _cut_pair(out, regions, surface, box, i, j, sp)
     return out
+
+
+def _cut_pair(out, regions, surface, box, i, j, sp) -> None:
+    """Re-assign the voxels of regions i, j near their contact rim by the rim plane (in place)."""
+    from scipy import ndimage as ndi
+
+    regions, surface = regions[box], surface[box]
+    view = out[box]
+    ri, rj = regions == i, regions == j
+    rim = surface & ((ri & ndi.binary_dilation(rj, structure=_FULL)) |
+                     (rj & ndi.binary_dilation(ri, structure=_FULL)))
+    pts = np.argwhere(rim) * sp
+    if len(pts) < 12:
+        return
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    if w[0] > 0.25 * w[1]:  # not planar: keep the watershed boundary
+        return
+    normal = v[:, 0]
+    cj = np.argwhere(rj).mean(axis=0) * sp
+    if np.dot(cj - c, normal) < 0:
+        normal = -normal
+    rho = 1.5 * np.sqrt(((pts - c) ** 2).sum(axis=1)).max()
+    idx = np.argwhere(ri | rj)
+    x = idx * sp
+    near = ((x - c) ** 2).sum(axis=1) <= rho * rho
+    side = (x - c) @ normal > 0
+    sel = idx[near]
+    view[tuple(sel.T)] = np.where(side[near], j, i)
+    for lab_id, other in ((i, j), (j, i)):
+        parts, m = ndi.label(view == lab_id, structure=_FULL)
+        if m > 1:
+            sizes = np.bincount(parts.ravel())[1:]
+            view[(parts > 0) & (parts != int(np.argmax(sizes)) + 1)] = other
 
 
 def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float) -> tuple[np.ndarray, int]:

@@ -162,17 +162,17 @@ def sample_orientations(n: int, fcfg, rng: np.random.Generator) -> np.ndarray:
     return np.column_stack([laws["theta"].sample(rng, n), laws["gamma"].sample(rng, n)])
 
 
-def orientation_axes(theta_deg: np.ndarray, gamma_deg: np.ndarray,
-                     x_sign: np.ndarray | None = None) -> np.ndarray:
+def orientation_axes(theta_deg: np.ndarray, gamma_deg: np.ndarray) -> np.ndarray:
     """Unit long axis of fractures in the block frame (x short, y intermediate, z long).
 
-    ``z_c = (s sin(theta) sin(gamma), sin(theta) cos(gamma), cos(theta))`` with ``s = +-1``:
-    theta and gamma fix the axis up to the mirror x -> -x, so ``x_sign`` picks the side.
+    ``z_c = (sin(theta) sin(gamma), sin(theta) cos(gamma), cos(theta))``: the representative of
+    the line with a non-negative x component, as :func:`srmyade.morphology.fracture_orientation`
+    measures it, so every (theta, gamma) in [0, 180]^2 is exactly one fracture direction and
+    measuring a generated fracture gives back its drawn angles.
     """
     t = np.radians(np.asarray(theta_deg, dtype=float))
     g = np.radians(np.asarray(gamma_deg, dtype=float))
-    s = np.ones_like(t) if x_sign is None else np.asarray(x_sign, dtype=float)
-    return np.stack([s * np.sin(t) * np.sin(g), np.sin(t) * np.cos(g), np.cos(t)], axis=-1)
+    return np.stack([np.sin(t) * np.sin(g), np.sin(t) * np.cos(g), np.cos(t)], axis=-1)
 
 
 def fracture_rotation(long_axes: np.ndarray, spin_rad: np.ndarray) -> np.ndarray:

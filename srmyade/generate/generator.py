@@ -187,9 +187,8 @@ def fracture_block(p: dict, fcfg, seed: int) -> dict:
             sz, st = sample_fracture_sizes(1, fcfg, rng)
             redrawn_sizes += st["redrawn"]
             a = sample_orientations(1, fcfg, rng)
-            sign = rng.choice([-1.0, 1.0], 1)
             spin = rng.uniform(0.0, 2.0 * np.pi, 1)
-            R = basis @ fracture_rotation(orientation_axes(a[:, 0], a[:, 1], sign), spin)[0]
+            R = basis @ fracture_rotation(orientation_axes(a[:, 0], a[:, 1]), spin)[0]
             try:
                 c, t = place_fractures(0.5 * sz / s, R[None], inside, tuple(p["bounds_unit"]), rng,
                                        max_tries=fcfg.max_placement_tries)
@@ -271,6 +270,7 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
     stats = [new_stats() for _ in laws]
     next_batch = [0] * len(laws)
     done = [False] * len(laws)
+    discarded = [0] * len(laws)
     total_est = int(sum(math.ceil(l["expected_count"]) for l in laws))
     t0 = time.perf_counter()
     try:
@@ -284,10 +284,12 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
                     mean_v = (have / len(per_class[ci]) if per_class[ci]
                               else law["expected_mean_volume_mm3"])
                     need = max(law["target_volume_mm3"] - have, 0.0) / mean_v
-                    n_batches = max(1, math.ceil((1.05 * need + 1) / B))
-                    for _ in range(n_batches):
+                    total = math.ceil(1.05 * need + 1)
+                    n_batches = max(1, math.ceil(total / B))
+                    for size in np.diff(np.linspace(0, total, n_batches + 1).round().astype(int)):
                         specs.append(BatchSpec(
-                            ci, next_batch[ci], law["d_min_mm"], law["d_max_mm"], law["b"], B, seed,
+                            ci, next_batch[ci], law["d_min_mm"], law["d_max_mm"], law["b"],
+                            int(max(size, 1)), seed,
                             (STAGE_BLOCKS, ci, next_batch[ci]), gcfg.n_per_draw, gcfg.dirichlet_alpha,
                             gcfg.max_candidates_per_block, gcfg.precheck_margin,
                             cfg.morphology.roundness_neighbourhood, cfg.morphology.form_threshold,
@@ -301,6 +303,7 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
                     vols = np.cumsum([b["descriptors"]["volume_mm3"] for b in per_class[ci]])
                     hit = np.flatnonzero(vols >= law["target_volume_mm3"])
                     if hit.size:
+                        discarded[ci] = len(per_class[ci]) - (hit[0] + 1)
                         per_class[ci] = per_class[ci][:hit[0] + 1]
                         done[ci] = True
         t_blocks = time.perf_counter() - t0
@@ -367,6 +370,7 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
         vol = float(sum(b["descriptors"]["volume_mm3"] for b in per_class[ci]))
         cnt = len(per_class[ci])
         classes.append({**law, "generated_count": cnt, "generated_volume_mm3": vol,
+                        "accepted_beyond_target_discarded": discarded[ci],
                         "count_ratio_to_paper": (cnt / law["paper_count"]) if law["paper_count"] else None,
                         "largest_block_mm3": float(max((b["descriptors"]["volume_mm3"]
                                                         for b in per_class[ci]), default=0.0)),

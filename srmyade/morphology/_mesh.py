@@ -54,6 +54,13 @@ def check_mesh(mesh, *, repair: bool = True, require_watertight: bool = True):
                          "a closed surface needs at least 4 of each")
     if not np.all(np.isfinite(mesh.vertices)):
         raise InputError("mesh has non-finite (NaN or inf) vertex coordinates; fix the mesh source")
+    with np.errstate(invalid="ignore", divide="ignore"):   # trimesh divides by a zero volume
+        return _checked(mesh, repair, require_watertight)
+
+
+def _checked(mesh, repair: bool, require_watertight: bool):
+    import trimesh
+
     ok = mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0
     if not ok and repair:
         fixed = mesh.copy()

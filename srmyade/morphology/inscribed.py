@@ -76,7 +76,7 @@ def _refine_lp(c: np.ndarray, tri: np.ndarray, h: float):
         A = np.column_stack([-u, np.ones(len(u))])
         res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=A, b_ub=dn_,
                       bounds=[(-delta, delta)] * 3 + [(None, None)], method="highs")
-        if res.status != 0 or res.x[3] <= dc * (1 + 1e-5):   # no step can gain: converged
+        if res.status != 0 or res.x[3] <= dc * (1 + 1e-4):   # no step can gain: converged
             break
         cn = c + res.x[:3]
         dn, qn = point_triangles_closest(cn, tri)
@@ -87,7 +87,7 @@ def _refine_lp(c: np.ndarray, tri: np.ndarray, h: float):
             c, dist, q, dc = cn, dn, qn, dnm
             if moved < 0.5 * delta:            # optimum inside the trust box: zoom in
                 delta = max(2.0 * moved, 1e-3 * delta)
-            if gain < 1e-6 * dc:
+            if gain < 1e-5 * dc:
                 break
         else:
             delta *= 0.25

@@ -370,7 +370,7 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
                          "lower the ball radii (block_balls.rmax_over_D)")
     pos, radius = _cut_template(shape_contains, lo, hi, r_max, r_min / r_max, rng)
     n_cut = len(pos)
-    sdf = _SignedDistance(shape_contains, lo, hi, min(r_max / 3.0, float(np.max(hi - lo)) / 120.0))
+    sdf = _SignedDistance(shape_contains, lo, hi, max(r_max / 4.0, float(np.max(hi - lo)) / 120.0))
     mobile = sdf.depth(pos) < radius + 2.0 * r_max
     pos, n_it = _relax(sdf, pos, radius, mobile, tol - 0.5 * sdf.h, max_overlap, relax_iter)
     radius = _shrink_mobile(pos, radius, mobile, max_overlap)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srmyade.errors import InputError, SrmyadeError
+from srmyade.errors import InputError
 from srmyade.pack.block_balls import BlockBalls, block_balls
 from srmyade.pack.placement import balls_outside_cylinder, place_blocks
 from srmyade.pack.plots import plot_porosity_curve, plot_sample
@@ -25,6 +25,7 @@ from srmyade.provenance import provenance, write_json
 __all__ = ["build_sample", "build_block_models", "assemble_sample", "BlockSet", "balance_sample"]
 
 _log = get_logger("pack")
+_COMPACTIONS = (1.0, 0.97, 0.94, 0.91)
 
 
 @dataclass
@@ -152,9 +153,13 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     bvoid = np.concatenate(void)
     # ---- soil (Eq. 20 and the threshold of Fig. 13b)
     r_s = np.asarray(cfg.soil.radius_mm, float) * 1e-3
-    spos, srad = soil_fill(Dbox, Hbox, r_s[0], r_s[1], seed=ss_soil)
-    O = overlap_degree(spos, srad, bpos, brad)
     v_blocks = float(np.sum(4.0 / 3.0 * np.pi * brad[~bvoid] ** 3))
+    need = (1.0 - cfg.soil.target_porosity) * v_box - v_blocks
+    for compaction in _COMPACTIONS:  # densify the soil start only when the plain fill is short
+        spos, srad = soil_fill(Dbox, Hbox, r_s[0], r_s[1], seed=ss_soil, compaction=compaction)
+        if np.sum(4.0 / 3.0 * np.pi * srad ** 3) >= need:
+            break
+    O = overlap_degree(spos, srad, bpos, brad)
     curve = porosity_curve(O, srad, spos, bpos, brad, v_blocks, v_box,
                            sorted(set(list(cfg.soil.overlap_thresholds_pct) + [0.0, 100.0])))
     thr, keep, por = choose_threshold(O, srad, v_blocks, v_box, cfg.soil.target_porosity)
@@ -186,7 +191,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         "vbp_balls_pct": 100 * v_blocks / v_box,
         "blocks_placed": int(len(placed)), "blocks_generated": len(blocks.models),
         "blocks_failed": pl.failed, "placement_tries_mean": float(np.mean(pl.tries)) if len(pl.tries) else 0.0,
-        "soil_threshold_pct": 100 * thr, "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
+        "soil_threshold_pct": 100 * thr, "soil_compaction": compaction, "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
         "porosity_target": cfg.soil.target_porosity, "porosity_after_deletion": por,
         "porosity_curve": curve,
         "block_solid_fraction_mean": float(np.mean([blocks.models[k].stats["solid_fraction"]
@@ -211,7 +216,7 @@ def _kabsch(a, b):
 def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     """Relax the assembly in YADE (``yade_scripts/balance.py``); return updated arrays and the
     YADE summary. Blocks move as rigid clumps: their poses and fracture boxes follow."""
-    from srmyade.run import run_yade
+    from srmyade.run.yade_runner import run_yade
 
     work = Path(work_dir)
     work.mkdir(parents=True, exist_ok=True)

@@ -13,11 +13,15 @@ __all__ = ["soil_fill", "overlap_degree", "lens_volume", "porosity_curve", "choo
            "union_porosity"]
 
 
-def soil_fill(diameter: float, height: float, r_min: float, r_max: float, *, seed=None):
+def soil_fill(diameter: float, height: float, r_min: float, r_max: float, *, seed=None,
+              compaction: float = 1.0):
     """Dense random soil balls filling the cylinder (floor at z = 0), each fully inside.
 
     The periodic template packing for ``r_min / r_max`` (solid fraction about 0.64) is scaled,
-    randomly rotated and shifted, tiled over the box and cut by the walls.
+    randomly rotated and shifted, tiled over the box and cut by the walls. ``compaction < 1``
+    brings the centres closer by that factor (radii unchanged): the soil then starts with
+    overlaps of up to ``1 - compaction`` of a diameter, which balancing pushes apart, as the
+    paper's soil-block overlaps are (used when the plain fill cannot reach the porosity).
 
     Returns
     -------
@@ -27,9 +31,11 @@ def soil_fill(diameter: float, height: float, r_min: float, r_max: float, *, see
         raise ValueError(f"soil radii [{r_min}, {r_max}]: need 0 < min <= max")
     rng = np.random.default_rng(seed)
     tpl = template_packing(float(r_min / r_max))
+    if not 0.5 < compaction <= 1.0:
+        raise ValueError(f"compaction = {compaction}: must be in (0.5, 1]")
     s = r_max / float(tpl.radius.max())
     L = tpl.box
-    half = 0.5 * np.sqrt(diameter ** 2 + diameter ** 2 + height ** 2) / s + 1.0
+    half = 0.5 * np.sqrt(diameter ** 2 + diameter ** 2 + height ** 2) / (s * compaction) + 1.0
     c_t = rng.uniform(0.0, L, 3)
     rot = Rotation.random(random_state=rng).as_matrix()
     kmin, kmax = np.floor((c_t - half) / L).astype(int), np.floor((c_t + half) / L).astype(int)
@@ -39,7 +45,7 @@ def soil_fill(diameter: float, height: float, r_min: float, r_max: float, *, see
     centre = np.array([0.0, 0.0, 0.5 * height])
     for sh in shifts:  # tile by tile to keep memory bounded
         q = tpl.pos + sh - c_t
-        x = centre + (q * s) @ rot.T
+        x = centre + (q * (s * compaction)) @ rot.T
         r = tpl.radius * s
         ok = (np.hypot(x[:, 0], x[:, 1]) + r <= 0.5 * diameter) & (x[:, 2] - r >= 0) & \
              (x[:, 2] + r <= height)

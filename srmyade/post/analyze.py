@@ -137,6 +137,25 @@ def _representative(runs: list[RunData], variant: str, need_rotations: bool = Fa
     return max(cand, key=lambda r: (r.complete, r.normal_stress_kpa))
 
 
+def _rotation_panels(rows: list[dict], stages: dict, n_max: int = 3) -> list[dict]:
+    """Snapshots for Fig. 18: the one nearest each of A, B, C, topped up with the others
+    (spread over the test) when stages share a snapshot, in displacement order."""
+    chosen: dict[int, str] = {}
+    for name in ("A", "B", "C"):
+        k = min(range(len(rows)), key=lambda i: abs(rows[i]["shear_disp_mm"] - stages[name]["shear_disp_mm"]))
+        tag = f"{name} (at {stages[name]['shear_disp_mm']:.2f} mm)"
+        chosen[k] = chosen[k] + ", " + tag if k in chosen else "nearest " + tag
+    rest = [i for i in range(len(rows)) if i not in chosen]
+    while rest and len(chosen) < n_max:
+        far = max(rest, key=lambda i: min(abs(rows[i]["shear_disp_mm"] - rows[j]["shear_disp_mm"])
+                                          for j in chosen))
+        chosen[far] = "snapshot"
+        rest.remove(far)
+    return [{"label": chosen[k], "shear_disp_mm": rows[k]["shear_disp_mm"],
+             "snapshot": rows[k]["_snapshot"], "band": rows[k]["_band"]}
+            for k in sorted(chosen, key=lambda i: rows[i]["shear_disp_mm"])]
+
+
 def _figures(runs, metrics, strength_rows, bands, lab, out: Path, cfg) -> dict[str, Path]:
     from srmyade.post import plots
 
@@ -155,17 +174,13 @@ def _figures(runs, metrics, strength_rows, bands, lab, out: Path, cfg) -> dict[s
             continue
         rows = [b for b in bands if b["run"] == rep.name]
         stages = by_name[rep.name]["stages"]
-        chosen = {}
-        for name, what in (("A", "max contraction"), ("B", "peak"), ("C", "end")):
-            row = min(rows, key=lambda b: abs(b["shear_disp_mm"] - stages[name]["shear_disp_mm"]))
-            chosen.setdefault(id(row), (f"{name} ({what})", row))
-        panels = [{"label": lab_, "shear_disp_mm": row["shear_disp_mm"], "snapshot": row["_snapshot"],
-                   "band": row["_band"], "shear_plane_z_mm": rep.shear_plane_z_mm,
-                   "cracks": _slab_cracks(rep, row["_snapshot"], row["shear_disp_mm"])}
-                  for lab_, row in sorted(chosen.values(), key=lambda v: v[1]["shear_disp_mm"])]
+        panels = [{**panel, "shear_plane_z_mm": rep.shear_plane_z_mm,
+                   "cracks": _slab_cracks(rep, panel["snapshot"], panel["shear_disp_mm"])}
+                  for panel in _rotation_panels(rows, stages)]
         figs[f"fig18_{variant}"] = plots.plot_rotation_maps(
             panels, out / f"fig18_rotation_{variant}.png", dpi=dpi,
-            title=f"Particle rotation in the mid-section, {rep.label} (snapshot nearest each stage)")
+            title=f"Particle rotation in the mid-section, {rep.label}\n"
+                  "snapshots nearest A (max contraction), B (peak), C (end)")
     points = {}
     for variant in dict.fromkeys(m["variant"] for m in metrics):
         ms = [m for m in metrics if m["variant"] == variant]

@@ -194,10 +194,10 @@ def plot_rotation_maps(panels: list[dict], path, *, title: str, dpi: int = 150) 
     Parameters
     ----------
     panels : list of dict
-        Each with ``label`` (e.g. "B (peak)"), ``shear_disp_mm``, ``snapshot`` (DataFrame of
-        ``read_rotation_snapshot``), ``band`` (a :func:`band_thickness` dict), ``cracks``
-        (DataFrame of the cracks in the slab up to that displacement, may be empty) and
-        ``shear_plane_z_mm`` (or None).
+        Each with ``label`` (e.g. "nearest B (at 4.00 mm)"), ``shear_disp_mm``, ``snapshot``
+        (DataFrame of ``read_rotation_snapshot``; block balls, ``owner`` >= 0, get a thin grey
+        edge), ``band`` (a :func:`band_thickness` dict), ``cracks`` (DataFrame of the cracks in
+        the slab up to that displacement, may be empty) and ``shear_plane_z_mm`` (or None).
     path : path of the PNG
     title : str
     dpi : int
@@ -220,9 +220,11 @@ def plot_rotation_maps(panels: list[dict], path, *, title: str, dpi: int = 150) 
         s = p["snapshot"]
         xy = np.column_stack([s["x_mm"], s["z_mm"]])
         dia = 2.0 * s["radius_mm"].to_numpy(float)
+        block = s["owner"].to_numpy() >= 0
         coll = EllipseCollection(dia, dia, np.zeros_like(dia), units="xy", offsets=xy,
                                  offset_transform=ax.transData, cmap=cmap, norm=norm,
-                                 edgecolors="none")
+                                 edgecolors=np.where(block[:, None], (0.25, 0.25, 0.25, 0.6),
+                                                     (0, 0, 0, 0)), linewidths=0.3)
         coll.set_array(s["rot_y_rad"].to_numpy(float))
         ax.add_collection(coll)
         cr = p.get("cracks")
@@ -242,7 +244,7 @@ def plot_rotation_maps(panels: list[dict], path, *, title: str, dpi: int = 150) 
         ax.set_aspect("equal")
         ax.set_xlabel("x (mm, shear direction)")
         ax.set_ylabel("z (mm)")
-        ax.set_title(f"{p['label']}: δ = {p['shear_disp_mm']:.2f} mm", fontsize=10)
+        ax.set_title(f"δ = {p['shear_disp_mm']:.2f} mm: {p['label']}", fontsize=10)
         ax.legend(loc="upper right", fontsize=7.5, framealpha=0.85)
         fig.colorbar(coll, ax=ax, shrink=0.85, pad=0.01,
                      label="rotation θy (rad, + = clockwise)")

@@ -3,7 +3,7 @@
 A real sample comes from :func:`srmyade.pack.build_sample`; this module writes the same layout
 (ARCHITECTURE.md, SI units) from simple lattices so the YADE stage can be tested on its own:
 soil balls on a jittered FCC lattice inside the cylinder, blocks as spherical clusters of
-touching balls on a cubic lattice bonded to their six neighbours, an optional planar
+touching balls on an FCC lattice bonded to their twelve neighbours, an optional planar
 fracture slab per block whose balls are ``ball_in_void``.
 """
 from __future__ import annotations
@@ -38,9 +38,9 @@ def make_test_sample(out_dir: str | Path, *, diameter: float = 0.08, height: flo
         Uniform range of soil radii (m).
     blocks : list of ((x, y, z), radius), optional
         Spherical blocks (centre and radius, m), each a cluster of touching balls of
-        ``block_ball_radius`` on a cubic lattice, bonded to its lattice neighbours.
+        ``block_ball_radius`` on an FCC lattice, bonded to its 12 lattice neighbours.
     fracture : bool
-        Mark one planar slab (one lattice layer, normal x) per block as ``ball_in_void``:
+        Mark a planar slab |x - x_c| < r_ball through each block centre as ``ball_in_void``:
         its balls and bonds exist only in ``intact``.
     seed : int
         Seed of the jitter and radii.
@@ -67,21 +67,21 @@ def make_test_sample(out_dir: str | Path, *, diameter: float = 0.08, height: flo
     pts = (cells[:, None, :] + basis[None, :, :]).reshape(-1, 3)
     pts = pts[(np.hypot(pts[:, 0], pts[:, 1]) <= R - rs * 1.05) & (pts[:, 2] <= height - rs)]
     blocks = blocks or []
-    pos, rad, own, void = [], [], [], []
+    pos, rad, own, void = [], [], [], []  # blocks first, then soil
     bonds, bonds_int = [], []
     rb = block_ball_radius
     for k, (c, br) in enumerate(blocks):
         c = np.asarray(c, float)
-        lat = _lattice(c - br, c + br, 2 * rb)
+        ab = 2 * rb * np.sqrt(2.0)
+        cl = _lattice(c - br - ab, c + br + ab, ab)
+        lat = (cl[:, None, :] + (basis / a * ab)[None, :, :]).reshape(-1, 3)
         lat = lat[np.linalg.norm(lat - c, axis=1) <= br - rb + 1e-12]
         base = len(pos)
         n = len(lat)
         pos.extend(lat)
         rad.extend([rb] * n)
         own.extend([k] * n)
-        xs = np.unique(np.round(lat[:, 0], 9))
-        mid = xs[len(xs) // 2] if fracture else None
-        inv = np.isclose(lat[:, 0], mid) if fracture else np.zeros(n, bool)
+        inv = (np.abs(lat[:, 0] - c[0]) < rb) if fracture else np.zeros(n, bool)
         void.extend(inv)
         d = np.linalg.norm(lat[:, None, :] - lat[None, :, :], axis=2)
         ii, jj = np.nonzero(np.triu(np.isclose(d, 2 * rb), 1))

@@ -115,17 +115,23 @@ def radial_hits(vertices, faces, theta, nphi: int, *, centre=None) -> RadialHits
     if np.any(vn == 0):
         raise InputError("the ray centre lies on a mesh vertex; choose another centre")
     i0, ni, j0, nj = _candidates(tri / vn[..., None], th, nphi)
-    # inverse of M = [v0 v1 v2] (columns) per triangle; skip triangles seen edge-on
-    mat = np.transpose(tri, (0, 2, 1))
-    det = np.linalg.det(mat)
-    ok = np.abs(det) > 1e-14 * scale ** 3
-    counts = np.where(ok, ni * nj, 0)
+    counts = ni * nj
     ntheta = len(th)
     dirs = _direction(th[:, None], 2 * np.pi * np.arange(nphi)[None, :] / nphi).reshape(-1, 3)
     ray_ids = []
     dists = []
-    inv = np.zeros_like(mat)
-    inv[ok] = np.linalg.inv(mat[ok])
+    # only triangles with candidate rays: inverse of M = [v0 v1 v2] (columns); skip edge-on ones
+    # (M^-1 rows = (v1 x v2, v2 x v0, v0 x v1) / det, det = v0 . (v1 x v2))
+    active = np.flatnonzero(counts)
+    t = tri[active]
+    adj = np.stack([np.cross(t[:, 1], t[:, 2]), np.cross(t[:, 2], t[:, 0]), np.cross(t[:, 0], t[:, 1])], 1)
+    det = np.einsum("fk,fk->f", t[:, 0], adj[:, 0])
+    ok = np.abs(det) > 1e-14 * scale ** 3
+    active = active[ok]
+    inv = np.zeros((len(fidx), 3, 3))
+    inv[active] = adj[ok] / det[ok, None, None]
+    counts = np.zeros_like(counts)
+    counts[active] = ni[active] * nj[active]
     order = np.flatnonzero(counts)
     csum = np.cumsum(counts[order])
     start = 0

@@ -1,0 +1,66 @@
+"""Benchmark of ``srmyade ct segment`` on a paper-sized phantom (512 x 512 x 475, 0.6 x 0.45 x 0.45 mm).
+
+The phantom (a 145 mm PVC-like pipe with foam and ~60 blocks of 15-45 mm, some
+pressed together, with fractures) is written as a TIFF first; then the CLI runs
+in a child process so that its wall time and peak resident memory (ru_maxrss)
+are its own. Per-stage times come from ``ct_summary.json``.
+
+Usage: python benchmarks/bench_ct.py [--blocks 60] [--shape 475 512 512] [--out DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--blocks", type=int, default=60)
+    ap.add_argument("--shape", nargs=3, type=int, default=(475, 512, 512))
+    ap.add_argument("--seed", type=int, default=2021)
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--no-roundness", action="store_true", help="skip roundness in blocks.csv")
+    args = ap.parse_args()
+
+    from srmyade.ct import make_phantom, write_scan
+
+    out = Path(args.out or tempfile.mkdtemp(prefix="bench_ct_"))
+    out.mkdir(parents=True, exist_ok=True)
+    sp = (0.6, 0.45, 0.45)
+    t0 = time.perf_counter()
+    vol, sp, truth = make_phantom(tuple(args.shape), sp, n_blocks=args.blocks, seed=args.seed,
+                                  size_range_mm=(15.0, 45.0), n_pressed_pairs=max(1, args.blocks // 10),
+                                  fracture_min_block_mm=30.0, max_tries=20000)
+    t_ph = time.perf_counter() - t0
+    scan = write_scan(out / "phantom.tif", vol, sp)
+    del vol
+    cfg = out / "bench.yaml"
+    cfg.write_text("ct: {roundness: %s}\n" % ("false" if args.no_roundness else "true"))
+    cmd = [sys.executable, "-m", "srmyade", "-q", "ct", "segment", str(scan), "--config", str(cfg),
+           "--out", str(out / "ct")]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=dict(os.environ, SRMYADE_NO_PROGRESS="1"))
+    wall = time.perf_counter() - t0
+    peak_gb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024 ** 2  # kB -> GB
+    s = json.loads((out / "ct" / "ct_summary.json").read_text())
+    print(f"phantom {args.shape} voxels {sp} mm: {len(truth['blocks'])} blocks, {truth['n_fractures']} fractures "
+          f"(generated in {t_ph:.1f} s)")
+    print(f"{'stage':<22}{'seconds':>10}")
+    for k, v in s["timings_s"].items():
+        print(f"{k:<22}{v:>10.2f}")
+    print(f"{'end-to-end (CLI)':<22}{wall:>10.2f}")
+    print(f"{'peak RSS (GB)':<22}{peak_gb:>10.2f}")
+    print(f"found {s['n_blocks']} blocks / {len(truth['blocks'])}, {s['n_fractures']} fractures / "
+          f"{truth['n_fractures']}; threshold {s['threshold']:.0f}; cores {os.cpu_count()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

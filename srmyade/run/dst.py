@@ -1,0 +1,78 @@
+"""One call per test: export a run directory, print the cost estimate, run YADE, return the summary."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from srmyade.config import Config
+from srmyade.errors import InputError
+from srmyade.progress import get_logger
+from srmyade.run.estimate import estimate_run, format_estimate
+from srmyade.run.export import export_dst, export_ucs, read_spec
+
+__all__ = ["run_dst", "resume_dst", "run_ucs"]
+_log = get_logger("run")
+
+
+def _runner():
+    from srmyade.run.yade_runner import run_yade  # the lead's runner (subprocess, log, progress)
+    return run_yade
+
+
+def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal_stress_kpa: float,
+            cfg: Config, threads: int | None = None, run: bool = True,
+            show_progress: bool = True) -> tuple[Path, dict]:
+    """Export a DST run directory and (unless ``run=False``) run it with YADE.
+
+    Returns
+    -------
+    (Path, dict)
+        Run directory and the parsed ``summary.json`` (``{}`` when not run).
+
+    Raises
+    ------
+    InputError
+        Bad sample / variant / stress; YadeError and subclasses from the runner
+        (DivergenceError when the run diverged: its summary and last checkpoint stay).
+    """
+    threads = threads or cfg.dst.threads
+    run_dir = export_dst(sample_dir, out_dir, variant=variant, normal_stress_kpa=normal_stress_kpa,
+                         cfg=cfg, threads=threads)
+    est = estimate_run(run_dir, threads=threads)
+    print(format_estimate(est), flush=True)
+    if not run:
+        return run_dir, {}
+    summary = _runner()(run_dir, "run_dst.py", threads=threads, timeout_s=cfg.dst.timeout_s,
+                        show_progress=show_progress)
+    return run_dir, summary
+
+
+def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: float | None = None,
+               show_progress: bool = True) -> dict:
+    """Continue a killed DST run from ``checkpoint.yade.gz`` + ``checkpoint.json``.
+
+    Raises
+    ------
+    InputError
+        Not a run directory, or no checkpoint yet.
+    """
+    run_dir = Path(run_dir)
+    spec = read_spec(run_dir)
+    if not (run_dir / "checkpoint.json").is_file():
+        raise InputError(f"{run_dir} has no checkpoint.json: the run never reached a checkpoint; "
+                         "start it again with `srmyade run dst`")
+    threads = threads or int(spec.get("threads", 2))
+    return _runner()(run_dir, "run_dst.py", threads=threads, timeout_s=timeout_s,
+                     show_progress=show_progress, args=["--resume"], log_name="yade_resume.log")
+
+
+def run_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, block: int | None = None,
+            variant: str = "fractured", rate_m_s: float = 0.05, max_strain: float = 0.1,
+            threads: int | None = None, run: bool = True, show_progress: bool = True) -> tuple[Path, dict]:
+    """Export and run a single-block compression test (Fig. 15b-d)."""
+    threads = threads or cfg.dst.threads
+    run_dir = export_ucs(sample_dir, out_dir, cfg=cfg, block=block, variant=variant,
+                         rate_m_s=rate_m_s, max_strain=max_strain, threads=threads)
+    if not run:
+        return run_dir, {}
+    return run_dir, _runner()(run_dir, "run_ucs.py", threads=threads, timeout_s=cfg.dst.timeout_s,
+                              show_progress=show_progress)
