@@ -10,6 +10,8 @@ extras="${1:-}"
 apt_pkgs=()
 command -v yade >/dev/null 2>&1 || apt_pkgs+=(yade)
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || apt_pkgs+=(python3-venv python3-pip)
+# the test extras also render report.html in headless Chromium (the screenshot test)
+if [ "$extras" = "test" ]; then command -v chromium >/dev/null 2>&1 || apt_pkgs+=(chromium); fi
 if [ "${#apt_pkgs[@]}" -gt 0 ]; then
   if [ "$(id -u)" -ne 0 ]; then
     echo "srmyade install: need root to apt-get install ${apt_pkgs[*]} (or install them yourself)" >&2

@@ -139,6 +139,7 @@ def draw_block_candidates(grid: LibraryGrid, rng: np.random.Generator, n: int, *
 
 def new_stats() -> dict:
     """Empty acceptance statistics."""
+    # times are CPU seconds of the worker (time.process_time), robust to a busy machine
     st = {"candidates": 0, "accepted": 0, "precheck_rejected": 0, "final_rejected": 0,
           "time_precheck_s": 0.0, "time_describe_s": 0.0, "time_roundness_s": 0.0,
           "roundness_evaluations": 0, "roundness_skipped": 0}
@@ -207,20 +208,20 @@ def _final_describe(coeffs: np.ndarray, grid: LibraryGrid, bounds: BlockBounds, 
     from srmyade.morphology import inscribed_radius, roundness
     from srmyade.sh import reconstruct_mesh, series_volume
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     unit = coeffs / series_volume(coeffs) ** (1.0 / 3.0)   # unit volume; frame of the blend kept
     mesh = reconstruct_mesh(unit, lmax_grid=grid.lmax_grid)
     desc, axes = _describe_unit(mesh, False, form_threshold)
     D_unit = float(desc["D_mm"])
     reason = bounds.shape_reason(D, D * desc["la_mm"] / D_unit, D * desc["lc_mm"] / D_unit,
                                  float(desc["sphericity"]))
-    st["time_describe_s"] += time.perf_counter() - t0
+    st["time_describe_s"] += time.process_time() - t0
     if reason is None and bounds.use_roundness:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         coarse = mesh if grid.lmax_grid <= rins_lmax else reconstruct_mesh(unit, lmax_grid=rins_lmax)
         desc["r_ins_mm"] = float(inscribed_radius(coarse))
         R = float(roundness(mesh, r_ins=desc["r_ins_mm"], neighbourhood=neighbourhood))
-        st["time_roundness_s"] += time.perf_counter() - t0
+        st["time_roundness_s"] += time.process_time() - t0
         st["roundness_evaluations"] += 1
         desc["roundness"] = R
         if not bounds.roundness_ok(D, R):
@@ -297,11 +298,11 @@ def generate_class_batch(spec: BatchSpec, grid: LibraryGrid, bounds: BlockBounds
             for j in range(chunk):
                 st["candidates"] += 1
                 if spec.precheck:
-                    t0 = time.perf_counter()
+                    t0 = time.process_time()
                     g = grid_shape_stats(cand["radii"][j], grid)
                     reason = bounds.shape_reason(D, D * g["la"] / g["lb"], D * g["lc"] / g["lb"],
                                                  g["sphericity"], margin=spec.margin)
-                    st["time_precheck_s"] += time.perf_counter() - t0
+                    st["time_precheck_s"] += time.process_time() - t0
                     if reason is not None:
                         st["precheck_rejected"] += 1
                         st[f"precheck_reject_{reason}"] += 1

@@ -168,6 +168,7 @@ def fracture_block(p: dict, fcfg, seed: int) -> dict:
     """
     from srmyade.sh import contains
 
+    cpu0 = time.process_time()
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(STAGE_FRACTURES, int(p["k"]))))
     nf = int(fracture_count([p["volume_mm3"]], fcfg.frequency_per_mm3)[0])
     coeffs, s = p["coeffs"], float(p["scale_mm"])
@@ -207,7 +208,7 @@ def fracture_block(p: dict, fcfg, seed: int) -> dict:
                 "fractures.block_size_range_mm (narrow the range or the l_fa law)")
     return {"k": int(p["k"]), "sizes_mm": sizes, "theta_deg": ang[:, 0], "gamma_deg": ang[:, 1],
             "rotation": rot, "centre_m": cen, "tries": tries, "redrawn_sizes": redrawn_sizes,
-            "redrawn_for_placement": redrawn_place}
+            "redrawn_for_placement": redrawn_place, "cpu_s": time.process_time() - cpu0}
 
 
 def _check_inputs(cfg, library) -> None:
@@ -385,6 +386,7 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
             "total": gs.n_fractures,
             "size_redraws_empty_band": int(sum(r["redrawn_sizes"] for r in fres)),
             "redrawn_for_placement": int(sum(r["redrawn_for_placement"] for r in fres)),
+            "cpu_s": float(sum(r["cpu_s"] for r in fres)),
             "mean_position_tries": float(np.mean(np.concatenate([r["tries"] for r in fres])))
             if gs.n_fractures else 0.0},
         "timing_s": {"library_grid_and_pilot": t_pilot, "blocks": t_blocks, "fractures": t_frac,

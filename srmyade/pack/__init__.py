@@ -17,6 +17,7 @@ Public API, flat:
 """
 from srmyade.pack.template import Template, template_packing
 from srmyade.pack.shapes import (RadialShape, ellipsoid_radius, ellipsoid_shape, shape_volume,
+                                 sphere_directions,
                                  sphere_shape)
 from srmyade.pack.voids import balls_in_voids, segments_cross_voids
 from srmyade.pack.bonds import bond_components, bond_pairs, coordination_number
@@ -35,6 +36,7 @@ __all__ = [
     "block_balls", "BlockBalls", "bond_pairs", "bond_components", "coordination_number",
     "max_overlap_ratio", "clump_mass_properties", "balls_in_voids", "segments_cross_voids",
     "RadialShape", "sphere_shape", "ellipsoid_shape", "ellipsoid_radius", "shape_volume",
+    "sphere_directions",
     "template_packing", "Template",
     "place_blocks", "Placement", "soil_fill", "overlap_degree", "porosity_curve",
     "choose_threshold", "union_porosity", "lens_volume",
