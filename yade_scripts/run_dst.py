@@ -262,6 +262,8 @@ def summary(spec, st, status, extra=None):
         "last_checkpoint": st.get("last_checkpoint"), "warnings": st["warnings"],
         "resumed": st.get("resumed", 0),
     }
+    if st.get("energy_consolidation"):
+        out["energy_consolidation"] = st["energy_consolidation"]
     if extra:
         out.update(extra)
     sc.write_json(os.path.join(RUN_DIR, "summary.json"), out)
@@ -270,7 +272,7 @@ def summary(spec, st, status, extra=None):
 
 def diverge(spec, st, reason):
     st["warnings"].append("diverged: " + reason)
-    summary(spec, st, "diverged", {"error": "simulation diverged at step %d (t = %.4g s): %s; "
+    summary(spec, st, "diverged", {"reason": reason, "error": "simulation diverged at step %d (t = %.4g s): %s; "
                                             "reduce numerics.timestep_safety" % (O.iter, O.time, reason)})
     print("srmyade: DIVERGED: %s" % reason)
     sys.stdout.flush()
@@ -331,13 +333,18 @@ def run(spec, st, resumed):
                 diverge(spec, st, why)
 
     # ---- consolidation
+    if st["phase"] == "consolidation" and not resumed:
+        checkpoint(st, tracker)  # a divergence always leaves a checkpoint to go back to
     if st["phase"] == "consolidation":
         max_steps = int(num["max_consolidation_steps"])
         cu = float(num["consolidation_unbalanced"])
         area0 = math.pi * R * R
         ok_count = 0
+        book = sc.EnergyBook([st["box"]["top"]]) if num.get("energy_check") else None
         while st["consolidation_steps"] < max_steps:
             O.step()
+            if book is not None:
+                book.step()
             st["consolidation_steps"] += 1
             k = st["consolidation_steps"]
             if k % every["servo_interval_steps"] == 0:
@@ -356,6 +363,9 @@ def run(spec, st, resumed):
         else:
             st["warnings"].append("consolidation stopped at max_consolidation_steps = %d before "
                                   "balance (unbalanced force %.3g)" % (max_steps, utils.unbalancedForce()))
+        if book is not None:
+            st["energy_consolidation"] = book.balance()
+            O.trackEnergy = False
         if patcher is not None:
             patcher.patch_all()
         # start of shear

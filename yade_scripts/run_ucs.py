@@ -130,6 +130,7 @@ def main():
            "steps": int(O.iter), "timestep_s": O.dt, "critical_timestep_s": st["dt_crit"],
            "rate_m_s": rate, "wall_time_s": round(time.time() - t0, 2), "warnings": []}
     if reason:
+        out["reason"] = reason
         out["error"] = "simulation diverged: %s; reduce numerics.timestep_safety" % reason
     sc.write_json(os.path.join(RUN_DIR, "summary.json"), out)
     sc.progress(1.0, "done: peak %.3f kN" % (peak / 1e3))

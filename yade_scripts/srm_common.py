@@ -526,6 +526,65 @@ def check_divergence(limits):
     return None
 
 
+def elastic_energy():
+    """Elastic energy stored in every contact (J): sum of Fn^2/2kn + Fs^2/2ks (+ M^2/2kr).
+
+    Computed here because ``O.energy['elastPotential']`` of 2023.02a only holds the
+    Cundall-Strack (wall) contacts, not the CohFrict ones.
+    """
+    e = 0.0
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        p = i.phys
+        e += 0.5 * p.normalForce.squaredNorm() / p.kn if p.kn > 0 else 0.0
+        e += 0.5 * p.shearForce.squaredNorm() / p.ks if p.ks > 0 else 0.0
+        kr = getattr(p, "kr", 0.0)
+        if kr > 0:
+            e += 0.5 * p.moment_bending.squaredNorm() / kr
+    return e
+
+
+class EnergyBook:
+    """Energy bookkeeping: work of the moving boundaries against stored + dissipated energy.
+
+    Boundary work W = sum_k -F_k . v_k dt over the kinematic bodies (integrated every step);
+    YADE's tracker (``O.trackEnergy``) supplies kinetic energy, gravity work, friction
+    (``shearDissip``), rolling (``bendingDissip``) and local-damping (``nonviscDamp``) terms.
+    """
+
+    def __init__(self, bodies):
+        self.bodies = list(bodies)
+        self.work = 0.0
+        O.trackEnergy = True
+        for law in O.engines[2].lawDispatcher.functors:
+            law.traceEnergy = True
+
+    def step(self):
+        """Add this step's boundary work (call right after ``O.step()``)."""
+        dt = O.dt
+        for b in self.bodies:
+            f = O.forces.f(b)
+            v = O.bodies[b].state.vel
+            self.work -= (f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) * dt
+
+    def balance(self):
+        """Dict of the terms (J) and the relative error |W - (stored + dissipated)| / W."""
+        e = dict(O.energy.items())
+        el = elastic_energy()
+        out = {"boundary_work_j": self.work, "gravity_work_j": -e.get("gravWork", 0.0),
+               "kinetic_j": e.get("kinetic", 0.0), "elastic_j": el,
+               "friction_dissipation_j": e.get("shearDissip", 0.0) + e.get("plastDissip", 0.0),
+               "rolling_dissipation_j": e.get("bendingDissip", 0.0) + e.get("twistDissip", 0.0),
+               "damping_dissipation_j": e.get("nonviscDamp", 0.0)}
+        win = out["boundary_work_j"] + out["gravity_work_j"]
+        used = (out["kinetic_j"] + el + out["friction_dissipation_j"] + out["rolling_dissipation_j"]
+                + out["damping_dissipation_j"])
+        out["input_j"], out["stored_plus_dissipated_j"] = win, used
+        out["relative_error"] = abs(win - used) / abs(win) if win else float("nan")
+        return out
+
+
 # --------------------------------------------------------------------------- checkpoints
 def save_checkpoint(run_dir, state):
     """``O.save`` the scene and write the JSON side-car (Python state); return the scene path."""

@@ -17,6 +17,7 @@ from srmyade.pack.voids import as_fractures, balls_in_voids
 __all__ = ["BlockBalls", "block_balls", "max_overlap_ratio"]
 
 _DIRS = sphere_directions(26)
+_DIRS_FINE = sphere_directions(160)  # final check: gaps between probes < 1 % of r
 
 
 @dataclass
@@ -67,15 +68,15 @@ def max_overlap_ratio(pos: np.ndarray, radius: np.ndarray) -> float:
     return float(max(ov.max(), 0.0))
 
 
-def _outside_fraction(contains, pos, reach):
+def _outside_fraction(contains, pos, reach, dirs_=_DIRS):
     """Per ball: fraction of probe points at ``pos + reach * u_k`` outside, and the mean
     outward direction of those points."""
     if len(pos) == 0:
         return np.zeros(0), np.zeros((0, 3))
-    pts = pos[:, None, :] + reach[:, None, None] * _DIRS[None, :, :]
-    out = ~contains(pts.reshape(-1, 3)).reshape(len(pos), len(_DIRS))
+    pts = pos[:, None, :] + reach[:, None, None] * dirs_[None, :, :]
+    out = ~contains(pts.reshape(-1, 3)).reshape(len(pos), len(dirs_))
     frac = out.mean(axis=1)
-    dirs = out.astype(float) @ _DIRS
+    dirs = out.astype(float) @ dirs_
     nrm = np.linalg.norm(dirs, axis=1)
     dirs = dirs / np.maximum(nrm, 1e-12)[:, None]
     return frac, dirs
@@ -266,12 +267,12 @@ def _enforce(contains, pos, radius, tol, max_overlap, r_min):
     drop balls overlapping beyond the limit (the one in most such pairs first)."""
     radius = radius.copy()
     for _ in range(8):
-        frac, _ = _outside_fraction(contains, pos, np.maximum(radius - tol, 0.0))
+        frac, _ = _outside_fraction(contains, pos, np.maximum(radius - 0.9 * tol, 0.0), _DIRS_FINE)
         out = frac > 0
         if not np.any(out):
             break
         radius[out] *= 0.95
-    frac, _ = _outside_fraction(contains, pos, np.maximum(radius - tol, 0.0))
+    frac, _ = _outside_fraction(contains, pos, np.maximum(radius - 0.9 * tol, 0.0), _DIRS_FINE)
     keep = (frac == 0) & contains(pos) & (radius >= r_min * 0.999)
     pos, radius = pos[keep], radius[keep]
     removed = int(np.count_nonzero(~keep))

@@ -28,6 +28,10 @@ _log = get_logger("pack")
 _COMPACTIONS = (1.0, 0.97, 0.94, 0.91)
 
 
+def _seedseq(seed) -> np.random.SeedSequence:
+    return seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+
+
 @dataclass
 class BlockSet:
     """The blocks to place: ball models (block frame, metres) and their data."""
@@ -72,7 +76,7 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
     p = {"rmax": bb_cfg.rmax_over_D, "rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
          "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r}
     template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
-    seeds = np.random.SeedSequence(seed).spawn(K)
+    seeds = _seedseq(seed).spawn(K)
     fr_of = [[] for _ in range(K)]
     for f in range(int(generated.n_fractures)):
         k = int(generated.frac_block[f])
@@ -120,7 +124,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     """
     Dbox, Hbox, split = _box(cfg)
     v_box = np.pi * 0.25 * Dbox ** 2 * Hbox
-    ss_place, ss_soil = np.random.SeedSequence(seed).spawn(2)
+    ss_place, ss_soil = _seedseq(seed).spawn(2)
     target_vbp = cfg.sample.vbp_pct / 100.0
     pl = place_blocks([(m.pos, m.radius) for m in blocks.models], blocks.volume_m3,
                       diameter=Dbox, height=Hbox, target_vbp=target_vbp,

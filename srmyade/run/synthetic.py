@@ -95,8 +95,10 @@ def make_test_sample(out_dir: str | Path, *, diameter: float = 0.08, height: flo
         pts = pts[far]
     jitter = (step - 2 * rs) / 2 * 0.9
     pts = pts + rng.uniform(-jitter, jitter, pts.shape)
+    r_soil = rng.uniform(soil_radius[0], soil_radius[1], len(pts))
+    pts[:, 2] = np.clip(pts[:, 2], r_soil, height - r_soil)  # jitter never pushes through floor/top
     pos.extend(pts)
-    rad.extend(rng.uniform(soil_radius[0], soil_radius[1], len(pts)))
+    rad.extend(r_soil)
     own.extend([-1] * len(pts))
     void.extend([False] * len(pts))
     out = Path(out_dir)

@@ -77,10 +77,7 @@ def third_moments(coeffs, axes, centre=None) -> np.ndarray:
 
 def _frame(coeffs, mesh) -> tuple[np.ndarray, np.ndarray]:
     """(centroid, R) with R rows = short, intermediate, long axes, signs fixed, det +1."""
-    try:
-        from srmyade.morphology import principal_axes
-    except ImportError:  # morphology's flat API not exported yet
-        from srmyade.morphology.form import principal_axes
+    from srmyade.morphology import principal_axes
 
     centroid, axes, _ = principal_axes(mesh)
     axes = np.array(axes, dtype=float)

@@ -1,0 +1,232 @@
+"""Direct shear and single-block tests with the real YADE (CI-sized scenes, ~1000 balls).
+
+Threads: ``SRMYADE_TEST_THREADS`` (default 1: deterministic, and robust on a shared machine).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from srmyade.config import load_config
+from srmyade.errors import YadeError
+from srmyade.run import export_dst, resume_dst, run_dst, run_ucs
+from srmyade.run.synthetic import make_test_sample
+
+pytestmark = pytest.mark.yade
+THREADS = int(os.environ.get("SRMYADE_TEST_THREADS", "1"))
+CONTRACT_TS = ["time_s", "shear_disp_mm", "vertical_disp_mm", "shear_stress_kpa", "normal_stress_kpa",
+               "cracks_tensile", "cracks_shear", "unbalanced_force", "inertial_number", "coordination"]
+SUMMARY_KEYS = ["peak_shear_stress_kpa", "shear_disp_at_peak_mm", "normal_stress_kpa", "variant",
+                "n_balls", "n_bonds", "cracks_tensile", "cracks_shear", "steps", "wall_time_s", "status",
+                "shear_velocity_m_s", "inertial_number", "warnings"]
+
+
+def _cfg(**dst):
+    base = {"record_interval_mm": 0.1, "shear_strain": 0.04}
+    base.update(dst)
+    return load_config("paper", overrides={"dst": base})
+
+
+@pytest.fixture(scope="session")
+def soil_sample(tmp_path_factory):
+    d = tmp_path_factory.mktemp("soil_sample")
+    make_test_sample(d, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025), seed=1)
+    return d
+
+
+@pytest.fixture(scope="session")
+def block_sample(tmp_path_factory):
+    d = tmp_path_factory.mktemp("block_sample")
+    make_test_sample(d, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025),
+                     blocks=[((0.0, 0.0, 0.02), 0.012)], block_ball_radius=0.002, fracture=True, seed=2)
+    return d
+
+
+@pytest.fixture(scope="session")
+def soil_runs(soil_sample, tmp_path_factory):
+    out = tmp_path_factory.mktemp("soil_runs")
+    cfg = _cfg(rotation_snapshots_mm=[1.0, 2.0])
+    runs = {}
+    for s in (100.0, 200.0):
+        run_dir, summ = run_dst(soil_sample, out / f"soil_{s:.0f}", variant="soil", normal_stress_kpa=s,
+                                cfg=cfg, threads=THREADS, show_progress=False)
+        runs[s] = (run_dir, summ, pd.read_csv(run_dir / "timeseries.csv"))
+    return runs
+
+
+def _overlap(R, d):
+    return 2 * R * R * np.arccos(d / (2 * R)) - 0.5 * d * np.sqrt(4 * R * R - d * d)
+
+
+def test_soil_servo_and_peak(soil_runs):
+    peaks = {}
+    for s, (run_dir, summ, ts) in soil_runs.items():
+        assert summ["status"] == "ok"
+        for k in SUMMARY_KEYS:
+            assert k in summ, k
+        for c in CONTRACT_TS:
+            assert c in ts.columns, c
+        shear = ts[ts.shear_disp_mm > 0]
+        # servo holds the normal stress within +-2 % during shear
+        assert np.all(np.abs(shear.normal_stress_kpa - s) <= 0.02 * s), shear.normal_stress_kpa.describe()
+        # tau rises from ~0 to its peak
+        tau = ts.shear_stress_kpa.to_numpy()
+        assert abs(tau[0]) < 0.1 * tau.max()  # the consolidated sample carries ~no shear
+        assert tau.max() > 0.3 * s
+        assert summ["peak_shear_stress_kpa"] == pytest.approx(tau.max(), rel=1e-6)
+        k = int(np.argmax(tau))
+        assert summ["shear_disp_at_peak_mm"] == pytest.approx(ts.shear_disp_mm[k], rel=1e-6)
+        # records at the requested interval, reaching 4 % of the diameter (2.4 mm)
+        dd = np.diff(ts.shear_disp_mm)
+        assert np.all(np.abs(dd - 0.1) < 0.01)
+        assert ts.shear_disp_mm.iloc[-1] == pytest.approx(2.4, abs=0.01)
+        # area correction: overlap of two circles of the box radius
+        R = 30.0
+        assert np.allclose(ts.area_mm2, _overlap(R, ts.shear_disp_mm), rtol=1e-9)
+        assert np.allclose(ts.shear_stress_kpa, 1e6 * ts.shear_force_kn / ts.area_mm2, rtol=1e-6)
+        assert np.allclose(ts.normal_stress_kpa, 1e6 * ts.normal_force_kn / ts.area_mm2, rtol=1e-6)
+        # upper-ring force and lower-ring reaction agree (smooth walls)
+        late = shear.iloc[len(shear) // 2:]
+        assert np.allclose(late.shear_force_kn, late.shear_force_lower_kn, rtol=0.1)
+        # time runs at the shear velocity
+        v = summ["shear_velocity_m_s"]
+        assert np.allclose(np.diff(ts.shear_disp_mm) / 1e3 / np.diff(ts.time_s), v, rtol=1e-6)
+        assert summ["inertial_number"] < 2e-3
+        assert np.all(ts.unbalanced_force < 0.1) and np.all(ts.coordination > 3)
+        peaks[s] = summ["peak_shear_stress_kpa"]
+    assert peaks[200.0] > 1.3 * peaks[100.0]
+
+
+def test_rotation_snapshots(soil_runs):
+    run_dir, summ, ts = soil_runs[100.0]
+    files = sorted((run_dir / "rotations").glob("rot_*mm.csv"))
+    assert [f.name for f in files] == ["rot_0001.00mm.csv", "rot_0002.00mm.csv"]
+    r1 = pd.read_csv(files[0])
+    r2 = pd.read_csv(files[1])
+    assert list(r1.columns) == ["x_mm", "y_mm", "z_mm", "radius_mm", "owner", "rot_y_rad"]
+    assert np.all(np.abs(r1.y_mm) < 2 * 2.5 + 1e-9) and len(r1) > 30
+    assert np.all(r1.owner == -1)
+    # rotations grow with shearing; mean rotation positive (upper ring moves +x)
+    assert np.abs(r2.rot_y_rad).mean() > np.abs(r1.rot_y_rad).mean() > 0
+    assert r2.rot_y_rad.mean() > 0
+
+
+def _check_cracks(run_dir, summ):
+    cr = pd.read_csv(run_dir / "cracks.csv")
+    assert set(cr.type) <= {"tensile", "shear"}
+    assert summ["cracks_tensile"] == int((cr.type == "tensile").sum())
+    assert summ["cracks_shear"] == int((cr.type == "shear").sum())
+    # each bond reported once
+    pairs = {tuple(sorted(p)) for p in cr[["ball1", "ball2"]].to_numpy().tolist()}
+    assert len(pairs) == len(cr)
+    return cr
+
+
+def test_bonded_block_breaks_into_counted_cracks(block_sample, tmp_path):
+    cfg = load_config("paper")
+    run_dir, summ = run_ucs(block_sample, tmp_path / "ucs", cfg=cfg, variant="intact", rate_m_s=0.1,
+                            max_strain=0.1, threads=THREADS, show_progress=False)
+    assert summ["status"] == "ok"
+    d = np.load(block_sample / "sample.npz")
+    assert summ["n_bonds"] == len(d["bonds_intact"])
+    cr = _check_cracks(run_dir, summ)
+    assert len(cr) > 0
+    fd = pd.read_csv(run_dir / "force_displacement.csv")
+    # the force rises to a peak and drops as bonds break
+    assert fd.axial_force_kn.max() == pytest.approx(summ["peak_force_kn"])
+    assert fd.axial_force_kn.iloc[-1] < fd.axial_force_kn.max()
+    assert fd.cracks_tensile.is_monotonic_increasing and fd.cracks_shear.is_monotonic_increasing
+    # crack positions lie inside the block (its balls span the block radius 12 mm)
+    assert np.all(np.hypot(cr.x_mm, cr.y_mm) < 14.0)
+
+
+@pytest.fixture(scope="session")
+def block_runs(block_sample, tmp_path_factory):
+    out = tmp_path_factory.mktemp("block_runs")
+    cfg = _cfg(shear_strain=0.02, consolidation_unbalanced=0.05)
+    runs = {}
+    for v in ("fractured", "unbreakable"):
+        run_dir, summ = run_dst(block_sample, out / v, variant=v, normal_stress_kpa=200.0, cfg=cfg,
+                                threads=THREADS, show_progress=False)
+        runs[v] = (run_dir, summ)
+    return runs
+
+
+def test_fractured_block_dst(block_runs, block_sample):
+    run_dir, summ = block_runs["fractured"]
+    assert summ["status"] == "ok"
+    d = np.load(block_sample / "sample.npz")
+    assert summ["n_balls"] == int((~d["ball_in_void"]).sum())
+    assert summ["n_bonds"] == len(d["bonds"])
+    assert summ["soil_block_contacts_patched"] > 0
+    _check_cracks(run_dir, summ)
+    ts = pd.read_csv(run_dir / "timeseries.csv")
+    assert ts.cracks_tensile.iloc[-1] + ts.cracks_shear.iloc[-1] <= summ["cracks_tensile"] + summ["cracks_shear"]
+
+
+def test_unbreakable_has_no_cracks_and_keeps_clumps(block_runs):
+    run_dir, summ = block_runs["unbreakable"]
+    assert summ["status"] == "ok"
+    assert summ["n_bonds"] == 0 and summ["cracks_tensile"] == 0 and summ["cracks_shear"] == 0
+    assert summ["n_clumps"] == 1 and summ["n_clumps_end"] == 1
+    assert len(pd.read_csv(run_dir / "cracks.csv")) == 0
+
+
+def test_kill_mid_shear_and_resume(soil_sample, soil_runs, tmp_path):
+    cfg = _cfg(checkpoint_interval_mm=0.5)
+    run_dir = export_dst(soil_sample, tmp_path / "rs", variant="soil", normal_stress_kpa=100.0, cfg=cfg)
+    proc = subprocess.Popen(["yade", "-n", f"-j{THREADS}", "-x", "run_dst.py"], cwd=run_dir,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    ts_path = run_dir / "timeseries.csv"
+    t0 = time.time()
+    try:
+        while time.time() - t0 < 300:
+            if ts_path.exists() and len(ts_path.read_text().splitlines()) > 14:
+                break
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    side = json.loads((run_dir / "checkpoint.json").read_text())
+    assert side["phase"] == "shear" and side["ts_rows"] >= 6
+    assert not (run_dir / "summary.json").exists()
+    summ = resume_dst(run_dir, threads=THREADS, show_progress=False)
+    assert summ["status"] == "ok" and summ["resumed"] == 1
+    ts = pd.read_csv(ts_path)
+    dd = np.diff(ts.shear_disp_mm)
+    assert np.all(np.abs(dd - 0.1) < 0.01)  # continuous: no gap, no duplicate rows
+    assert np.all(np.diff(ts.time_s) > 0) and np.all(np.diff(ts.step) > 0)
+    assert ts.shear_disp_mm.iloc[-1] == pytest.approx(2.4, abs=0.01)
+    # the resumed run follows the uninterrupted one
+    ref = soil_runs[100.0][2]
+    assert len(ts) == len(ref)
+    assert np.allclose(ts.shear_stress_kpa, ref.shear_stress_kpa, rtol=0.03, atol=1.0)
+
+
+def test_bad_run_dirs_fail_clearly(soil_sample, tmp_path):
+    from srmyade.run.yade_runner import run_yade
+
+    cfg = _cfg()
+    run_dir = export_dst(soil_sample, tmp_path / "nosample", variant="soil", normal_stress_kpa=100.0, cfg=cfg)
+    (run_dir / "sample.npz").unlink()
+    with pytest.raises(YadeError, match="sample"):
+        run_yade(run_dir, "run_dst.py", threads=1, show_progress=False)
+    run_dir = export_dst(soil_sample, tmp_path / "badvariant", variant="soil", normal_stress_kpa=100.0, cfg=cfg)
+    spec = json.loads((run_dir / "spec.json").read_text())
+    spec["variant"] = "cracked"
+    (run_dir / "spec.json").write_text(json.dumps(spec))
+    with pytest.raises(YadeError, match="variant"):
+        run_yade(run_dir, "run_dst.py", threads=1, show_progress=False)
+    spec["variant"], spec["normal_stress_pa"] = "soil", 0.0
+    (run_dir / "spec.json").write_text(json.dumps(spec))
+    with pytest.raises(YadeError, match="normal_stress_pa"):
+        run_yade(run_dir, "run_dst.py", threads=1, show_progress=False)

@@ -1,0 +1,166 @@
+"""S-RM sample assembly: placement, soil threshold, files, variants, impossible targets."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from srmyade.config import load_config
+from srmyade.errors import InputError
+from srmyade.generate.io import GeneratedSet
+from srmyade.pack import build_sample, load_sample, union_porosity
+
+
+def _sphere_set(d_mm: np.ndarray, *, degree: int = 2, n_frac_block: int = 0) -> GeneratedSet:
+    """Spherical blocks as SH coefficients (unit volume), scaled to diameter d_mm."""
+    K = len(d_mm)
+    c = np.zeros((K, 2, degree + 1, degree + 1), complex)
+    r_unit = (3 / (4 * np.pi)) ** (1 / 3)
+    c[:, 0, 0, 0] = 2 * np.sqrt(np.pi) * r_unit
+    scale = 0.5 * d_mm * 1e-3 / r_unit
+    vol = np.pi / 6 * d_mm ** 3
+    fb = np.argsort(-d_mm)[:n_frac_block]  # the largest blocks: placed first
+    F = len(fb)
+    return GeneratedSet(block_coeffs=c, block_scale=scale, block_D_mm=d_mm, block_volume_mm3=vol,
+                        block_class=np.zeros(K, int), frac_block=fb,
+                        frac_center=np.zeros((F, 3)),
+                        frac_half_extents=np.column_stack([0.2 * d_mm[fb] * 1e-3, 0.12 * d_mm[fb] * 1e-3,
+                                                           np.full(F, 0.0006)]),
+                        frac_rotation=np.tile(np.eye(3), (F, 1, 1)),
+                        frac_theta_deg=np.zeros(F), frac_gamma_deg=np.zeros(F), degree=degree)
+
+
+def _cfg(diameter, height, vbp, soil_r, porosity, rmax_over_D):
+    cfg = load_config("demo")
+    cfg.box.diameter_mm, cfg.box.height_mm, cfg.box.split_height_mm = diameter, height, height / 2
+    cfg.sample.vbp_pct = vbp
+    cfg.soil.radius_mm = list(soil_r)
+    cfg.soil.target_porosity = porosity
+    cfg.block_balls.rmax_over_D = rmax_over_D
+    cfg.generation.gradation[0].d_min_mm, cfg.generation.gradation[0].d_max_mm = 10.0, 20.0
+    cfg.generation.gradation[0].vbp_pct = vbp
+    del cfg.generation.gradation[1:]
+    return cfg
+
+
+def _blocks_for(cfg, d_lo, d_hi, seed=0, extra=1.03):
+    rng = np.random.default_rng(seed)
+    v_box = np.pi / 4 * cfg.box.diameter_mm ** 2 * cfg.box.height_mm
+    d = []
+    while np.sum(np.pi / 6 * np.array(d) ** 3) < extra * cfg.sample.vbp_pct / 100 * v_box:
+        d.append(rng.uniform(d_lo, d_hi))
+    return np.array(d)
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    cfg = _cfg(140, 100, 20.0, (4.8, 5.0), 0.42, 0.15)
+    gs = _sphere_set(_blocks_for(cfg, 15, 20), n_frac_block=3)
+    out = tmp_path_factory.mktemp("sample")
+    build_sample(cfg, gs, out, seed=11, balance=False)
+    return cfg, gs, out
+
+
+def test_placement_has_no_overlaps(built):
+    cfg, _, out = built
+    s = load_sample(out)
+    pos, r, own = s["ball_pos"], s["ball_radius"], s["ball_owner"]
+    blk = own >= 0
+    from scipy.spatial import cKDTree
+
+    t = cKDTree(pos[blk])
+    pairs = t.query_pairs(2 * r[blk].max(), output_type="ndarray")
+    pb, rb, ob = pos[blk], r[blk], own[blk]
+    other = ob[pairs[:, 0]] != ob[pairs[:, 1]]
+    p = pairs[other]
+    gap = np.linalg.norm(pb[p[:, 0]] - pb[p[:, 1]], axis=1) - rb[p[:, 0]] - rb[p[:, 1]]
+    assert gap.min() >= -1e-9  # no block-block overlap
+    R, H = float(s["box_diameter"]) / 2, float(s["box_height"])
+    assert np.all(np.hypot(pos[:, 0], pos[:, 1]) + r <= R + 1e-9)  # no wall overlap
+    assert np.all(pos[:, 2] - r >= -1e-9) and np.all(pos[:, 2] + r <= H + 1e-9)
+    v_box = np.pi * R ** 2 * H
+    vbp = s["block_volume_mm3"].sum() * 1e-9 / v_box
+    assert abs(vbp - cfg.sample.vbp_pct / 100) <= 0.01
+
+
+def test_json_counts_match_npz_and_porosity(built):
+    cfg, _, out = built
+    s = load_sample(out)
+    meta = json.loads((out / "sample.json").read_text())
+    c = meta["counts"]
+    assert c["n_balls"] == len(s["ball_radius"])
+    assert c["n_bonds"] == len(s["bonds"]) and c["n_bonds_intact"] == len(s["bonds_intact"])
+    assert c["n_blocks"] == len(s["block_size_mm"])
+    assert c["n_soil_balls"] == int(np.sum(s["ball_owner"] < 0))
+    assert c["n_fractures"] == len(s["frac_block"]) == 3
+    v_box = np.pi * float(s["box_diameter"]) ** 2 / 4 * float(s["box_height"])
+    keep = ~s["ball_in_void"]
+    nominal = 1 - np.sum(4 / 3 * np.pi * s["ball_radius"][keep] ** 3) / v_box
+    assert abs(nominal - cfg.soil.target_porosity) < 0.002  # after balancing (volumes conserved)
+    assert meta["porosity"] == pytest.approx(union_porosity(s["ball_pos"][keep],
+                                                            s["ball_radius"][keep], v_box))
+    curve = meta["porosity_curve"]
+    por = [row["porosity"] for row in curve]
+    assert all(a >= b - 1e-12 for a, b in zip(por, por[1:]))  # more soil kept, lower porosity
+    O = s["soil_overlap_degree"]
+    assert O.max() * 100 <= meta["soil_threshold_pct"] + 1e-9
+    assert (out / "sample.png").stat().st_size > 10000
+    assert (out / "porosity_curve.png").is_file()
+
+
+def test_variants_share_geometry(built):
+    _, _, out = built
+    s = load_sample(out)
+    void, bonds, bi = s["ball_in_void"], s["bonds"], s["bonds_intact"]
+    assert void.sum() > 0
+    assert not np.any(void[bonds.ravel()])
+    assert len(bi) > len(bonds)
+    own = s["ball_owner"]
+    for b in (bonds, bi):
+        assert np.all(own[b[:, 0]] == own[b[:, 1]]) and np.all(own[b[:, 0]] >= 0)
+
+
+def test_same_seed_same_sample(built, tmp_path):
+    cfg, gs, out = built
+    small = _sphere_set(np.array([18.0, 16.0, 15.0, 17.0]))
+    cfg2 = _cfg(80, 60, 3.5, (3.8, 4.0), 0.45, 0.2)
+    a = load_sample(build_sample(cfg2, small, tmp_path / "a", seed=5, balance=False))
+    b = load_sample(build_sample(cfg2, small, tmp_path / "b", seed=5, balance=False))
+    assert np.array_equal(a["ball_pos"], b["ball_pos"])
+    assert np.array_equal(a["bonds"], b["bonds"])
+
+
+def test_impossible_vbp_says_what_was_reached(tmp_path):
+    cfg = _cfg(80, 60, 80.0, (3.8, 4.0), 0.4, 0.2)
+    gs = _sphere_set(_blocks_for(cfg, 15, 20, extra=1.0))
+    cfg.sample.max_placement_tries = 50
+    with pytest.raises(InputError, match=r"reached VBP .* of the target 80"):
+        build_sample(cfg, gs, tmp_path, seed=1, balance=False)
+
+
+def test_impossible_porosity_says_what_was_reached(tmp_path):
+    cfg = _cfg(80, 60, 10.0, (3.8, 4.0), 0.05, 0.2)
+    gs = _sphere_set(_blocks_for(cfg, 15, 20))
+    with pytest.raises(InputError, match=r"porosity 0.050 cannot be reached: keeping every soil ball"):
+        build_sample(cfg, gs, tmp_path, seed=1, balance=False)
+
+
+@pytest.mark.yade
+def test_balancing_keeps_porosity(tmp_path):
+    cfg = _cfg(100, 60, 15.0, (3.8, 4.0), 0.44, 0.2)
+    cfg.sample.balance_max_iter = 1500
+    gs = _sphere_set(_blocks_for(cfg, 12, 16))
+    build_sample(cfg, gs, tmp_path, seed=2, balance=True)
+    meta = json.loads((tmp_path / "sample.json").read_text())
+    assert meta["balanced"] and meta["balance"]["iterations"] > 0
+    assert abs(meta["porosity"] - cfg.soil.target_porosity) <= 0.01
+    assert meta["balance"]["n_escaped"] <= 0.002 * meta["counts"]["n_balls"]
+    s = load_sample(tmp_path)
+    # blocks moved rigidly: each block's balls keep their pairwise distances
+    own = s["ball_owner"]
+    for k in range(3):
+        p = s["ball_pos"][own == k]
+        c = p - s["block_pos"][k]
+        loc = c @ s["block_rotation"][k]  # back to the block frame
+        assert np.linalg.norm(loc, axis=1).max() < 0.6 * s["block_size_mm"][k] * 1e-3 + 1e-3

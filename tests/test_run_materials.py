@@ -1,0 +1,145 @@
+"""Run stage without YADE: PFC -> YADE mapping numbers, shear velocity, export contract and errors."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from srmyade.config import load_config
+from srmyade.errors import InputError
+from srmyade.run.estimate import estimate_run, format_estimate
+from srmyade.run.export import export_dst, export_ucs, shear_velocity_from_inertial
+from srmyade.run.materials import (bond_force_limits, pfc_linear_kn, yade_kn, yade_materials)
+from srmyade.run.synthetic import make_test_sample
+
+
+def test_linear_stiffness_matches_pfc_for_equal_balls():
+    mats = yade_materials(load_config("paper").materials)
+    r = 0.005
+    for name, e_star in (("soil", 10e6), ("block", 110e6), ("soil_block", 110e6)):
+        m = mats[name]
+        kn = yade_kn(m["young"], r, m["young"], r)
+        # PFC deformability: kn = pi r^2 E* / (2 r) = pi r E* / 2
+        assert kn == pytest.approx(math.pi * r * e_star / 2, rel=1e-12)
+        assert kn == pytest.approx(pfc_linear_kn(e_star, r, r), rel=1e-12)
+        assert m["poisson"] * kn == pytest.approx(0.5 * kn)  # ks/kn = 0.5 (Table 3)
+    assert yade_kn(mats["block"]["young"], r, mats["block"]["young"], r) == pytest.approx(8.6394e5, rel=1e-4)
+
+
+def test_bond_limits_equal_parallel_bond_strength_times_area():
+    m = yade_materials(load_config("paper").materials)["block"]
+    r1, r2 = 0.005, 0.007
+    fn, fs = bond_force_limits(m["normal_cohesion"], m["shear_cohesion"], r1, r2)
+    area = math.pi * min(r1, r2) ** 2
+    assert fn == pytest.approx(1.5e6 * area, rel=1e-12)
+    assert fs == pytest.approx(1.5e6 * area, rel=1e-12)
+    assert fn == pytest.approx(117.81, abs=0.01)  # YADE-NOTES: measured 117.8 N at r = 5 mm
+    # the shear limit grows with the compressive normal force (Fn tan(phi))
+    _, fs2 = bond_force_limits(m["normal_cohesion"], m["shear_cohesion"], r1, r2, fn=100.0,
+                               friction_angle=m["friction_angle"])
+    assert fs2 - fs == pytest.approx(65.0, rel=1e-9)
+
+
+def test_rolling_and_friction_mapping():
+    mats = yade_materials(load_config("paper").materials)
+    assert mats["soil"]["eta_roll"] == pytest.approx(0.025)  # mu_r 0.05 / 2
+    assert mats["clump"]["eta_roll"] == pytest.approx(0.05)  # Table 4 mu_r 0.10
+    assert mats["block"]["eta_roll"] == 0.0
+    assert math.tan(mats["soil"]["friction_angle"]) == pytest.approx(0.5)
+    assert math.tan(mats["soil_block"]["friction_angle"]) == pytest.approx(0.65)
+    assert mats["soil_block"]["rolling"] == pytest.approx(0.10)
+    # YADE kr = alpha ks R1 R2 equals PFC kr = ks Rbar^2 for equal balls
+    r = 0.004
+    assert mats["soil"]["alpha_kr"] * r * r == pytest.approx((r * r / (2 * r)) ** 2)
+
+
+def test_shear_velocity_inverts_inertial_number():
+    v = shear_velocity_from_inertial(1e-3, height=0.4, diameter=0.0098, density=1850.0,
+                                     normal_stress_pa=1e5)
+    inertial = (v / 0.4) * 0.0098 * math.sqrt(1850.0 / 1e5)
+    assert inertial == pytest.approx(1e-3, rel=1e-12)
+    assert v == pytest.approx(0.2999, rel=1e-3)
+    with pytest.raises(InputError):
+        shear_velocity_from_inertial(0.0, height=0.4, diameter=0.01, density=1850, normal_stress_pa=1e5)
+
+
+@pytest.fixture
+def sample_dir(tmp_path):
+    make_test_sample(tmp_path / "sample", diameter=0.05, height=0.03,
+                     blocks=[((0.0, 0.0, 0.015), 0.008)], block_ball_radius=0.002, fracture=True)
+    return tmp_path / "sample"
+
+
+def test_export_writes_contract(sample_dir, tmp_path):
+    cfg = load_config("paper", overrides={"dst": {"rotation_snapshots_mm": [1.0]}})
+    run = export_dst(sample_dir, tmp_path / "run", variant="fractured", normal_stress_kpa=150, cfg=cfg)
+    for f in ("spec.json", "run_dst.py", "srm_common.py", "sample.npz"):
+        assert (run / f).is_file(), f
+    spec = json.loads((run / "spec.json").read_text())
+    assert spec["variant"] == "fractured" and spec["normal_stress_pa"] == 150e3
+    num = spec["numerics"]
+    assert num["shear_displacement"] == pytest.approx(0.10 * 0.05)
+    st = spec["sample_stats"]
+    v = shear_velocity_from_inertial(1e-3, height=st["sample_height"], diameter=st["d_mean"],
+                                     density=1850.0, normal_stress_pa=150e3)
+    assert num["shear_velocity"] == pytest.approx(v)
+    assert spec["output"]["rotation_snapshots_mm"] == [1.0]
+    assert "config" in spec["provenance"] and "versions" in spec["provenance"]
+    est = estimate_run(run, threads=2)
+    assert est["shear_steps"] == math.ceil(num["shear_displacement"] / (v * est["timestep_s"]))
+    assert "balls" in format_estimate(est)
+
+
+def test_export_velocity_override(sample_dir, tmp_path):
+    cfg = load_config("paper", overrides={"dst": {"shear_velocity_m_s": 0.02}})
+    run = export_dst(sample_dir, tmp_path / "r", variant="soil", normal_stress_kpa=100, cfg=cfg)
+    assert json.loads((run / "spec.json").read_text())["numerics"]["shear_velocity"] == 0.02
+
+
+def test_export_errors_name_the_fix(sample_dir, tmp_path):
+    cfg = load_config("paper")
+    with pytest.raises(InputError, match="no sample.npz"):
+        export_dst(tmp_path / "nothing", tmp_path / "r", variant="soil", normal_stress_kpa=100, cfg=cfg)
+    with pytest.raises(InputError, match="unknown variant"):
+        export_dst(sample_dir, tmp_path / "r", variant="cracked", normal_stress_kpa=100, cfg=cfg)
+    for bad in (0.0, -50.0):
+        with pytest.raises(InputError, match="must be > 0"):
+            export_dst(sample_dir, tmp_path / "r", variant="soil", normal_stress_kpa=bad, cfg=cfg)
+    with pytest.raises(InputError, match="block 7 not in"):
+        export_ucs(sample_dir, tmp_path / "u", cfg=cfg, block=7)
+
+
+def test_cli_reports_bad_input(sample_dir, tmp_path, capsys):
+    from srmyade.cli import main
+
+    assert main(["run", "dst", str(tmp_path / "none"), "--normal-stress-kpa", "100",
+                 "--out", str(tmp_path / "r")]) == 1
+    assert "no sample.npz" in capsys.readouterr().err
+    assert main(["run", "dst", str(sample_dir), "--out", str(tmp_path / "r")]) == 1
+    assert "--normal-stress-kpa" in capsys.readouterr().err
+    assert main(["run", "dst", "--resume", str(tmp_path)]) == 1
+    assert "not a run directory" in capsys.readouterr().err
+    assert main(["run", "dst", str(sample_dir), "--normal-stress-kpa", "100", "--variant", "soil",
+                 "--out", str(tmp_path / "ok"), "--no-run"]) == 0
+    assert (tmp_path / "ok" / "spec.json").is_file()
+
+
+def test_synthetic_sample_layout(sample_dir):
+    d = np.load(sample_dir / "sample.npz")
+    own, void = d["ball_owner"], d["ball_in_void"]
+    # fractured bonds never touch void balls, intact bonds are a superset
+    assert not void[d["bonds"]].any()
+    assert len(d["bonds_intact"]) > len(d["bonds"]) > 0
+    # bonds only inside one block
+    assert np.all(own[d["bonds_intact"][:, 0]] == own[d["bonds_intact"][:, 1]])
+    assert np.all(own[d["bonds_intact"]] >= 0)
+    # bonded balls touch (FCC nearest neighbours)
+    p, r = d["ball_pos"], d["ball_radius"]
+    gap = np.linalg.norm(p[d["bonds"][:, 0]] - p[d["bonds"][:, 1]], axis=1) - r[d["bonds"]].sum(1)
+    assert np.allclose(gap, 0, atol=1e-12)
+    # every ball inside the box
+    R = 0.5 * float(d["box_diameter"])
+    assert np.all(np.hypot(p[:, 0], p[:, 1]) + r <= R + 1e-12)
+    assert np.all(p[:, 2] - r >= -1e-12)
