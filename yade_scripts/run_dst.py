@@ -212,8 +212,21 @@ def rotation_snapshot(st, d_mm):
                          1e3 * O.bodies[bid].shape.radius, own, s.rot()[1]))
 
 
-def checkpoint(st, tracker):
+def vtk_snapshot(tag):
+    """VTK spheres (radius, velocity, rotation) + facets in ``vtk/`` for ParaView."""
+    from yade import export
+    os.makedirs(os.path.join(RUN_DIR, "vtk"), exist_ok=True)
+    vtk = export.VTKExporter(os.path.join(RUN_DIR, "vtk", "dst_" + tag))
+    vtk.exportSpheres(what={"radius": "b.shape.radius", "velocity": "b.state.vel",
+                            "rotation": "b.state.rot()"})
+    vtk.exportFacets()
+
+
+def checkpoint(st, tracker, cracks_out=None, d=0.0, phase="shear"):
+    """Save scene + side-car; the bond set is brought up to date first so that it is exact."""
     if tracker is not None:
+        if cracks_out is not None:
+            track_cracks(st, tracker, cracks_out, d, phase)
         st["tracker"] = tracker.state()
     sc.save_checkpoint(RUN_DIR, st)
     st["last_checkpoint"] = os.path.join(RUN_DIR, "checkpoint.yade.gz")
@@ -322,8 +335,7 @@ def run(spec, st, resumed):
         if tracker is not None and step % every["crack_interval_steps"] == 0:
             track_cracks(st, tracker, cr, d, phase)
         if patcher is not None and step % every["patch_interval_steps"] == 0:
-            patcher.patch_all()
-            st["n_patched"] = st.get("n_patched", 0) + 0
+            st["n_patched"] = st.get("n_patched", 0) + patcher.patch_all()
         if step % every["check_interval_steps"] == 0:
             why = sc.check_divergence(limits)
             if why:
@@ -334,7 +346,7 @@ def run(spec, st, resumed):
 
     # ---- consolidation
     if st["phase"] == "consolidation" and not resumed:
-        checkpoint(st, tracker)  # a divergence always leaves a checkpoint to go back to
+        checkpoint(st, tracker, cr, 0.0, "consolidation")  # a divergence always leaves a checkpoint
     if st["phase"] == "consolidation":
         max_steps = int(num["max_consolidation_steps"])
         cu = float(num["consolidation_unbalanced"])
@@ -367,7 +379,7 @@ def run(spec, st, resumed):
             st["energy_consolidation"] = book.balance()
             O.trackEnergy = False
         if patcher is not None:
-            patcher.patch_all()
+            st["n_patched"] = st.get("n_patched", 0) + patcher.patch_all()
         # start of shear
         st["phase"] = "shear"
         st["x_upper0"] = O.bodies[st["box"]["upper"][0]].state.pos[0]
@@ -382,7 +394,7 @@ def run(spec, st, resumed):
         for i in st["box"]["upper"]:
             O.bodies[i].state.vel = (v, 0, 0)
         wall()
-        checkpoint(st, tracker)
+        checkpoint(st, tracker, cr, 0.0, "consolidation")
         t_ckpt = time.time()
 
     # ---- shear
@@ -426,10 +438,12 @@ def run(spec, st, resumed):
             if ckpt_mm and (st["next_checkpoint_d"] is None or d >= st["next_checkpoint_d"]):
                 if st["next_checkpoint_d"] is not None:
                     st["shear_wall_s"] = time.time() - t_shear0
-                    checkpoint(st, tracker)
+                    checkpoint(st, tracker, cr, d)
                 st["next_checkpoint_d"] = (math.floor(1e3 * d / float(ckpt_mm) + 1e-9) + 1) * float(ckpt_mm) / 1e3
         while st["next_snapshot"] < len(snaps) and 1e3 * d >= snaps[st["next_snapshot"]] - 1e-9:
             rotation_snapshot(st, snaps[st["next_snapshot"]])
+            if out.get("vtk"):
+                vtk_snapshot("%07.2fmm" % snaps[st["next_snapshot"]])
             st["next_snapshot"] += 1
         O.step()
         st["shear_steps"] += 1
@@ -440,16 +454,17 @@ def run(spec, st, resumed):
         if k % 200 == 0 and time.time() - t_ckpt > ckpt_s:
             st["shear_wall_s"] = time.time() - t_shear0
             wall()
-            checkpoint(st, tracker)
+            checkpoint(st, tracker, cr, d)
             t_ckpt = time.time()
         if k > 3 * steps_total + 1000:
             st["warnings"].append("shear stopped after %d steps without reaching %.2f mm" % (k, 1e3 * D))
             break
     st["shear_wall_s"] = time.time() - t_shear0
+    if out.get("vtk"):
+        vtk_snapshot("end")
     if tracker is not None:
         track_cracks(st, tracker, cr, shear_disp(st), "shear")
         st["tracker"] = tracker.state()
-    st["n_patched"] = patcher.n_patched if patcher is not None else 0
     if st["stats"]["unb"]:
         med = float(np.median(st["stats"]["unb"]))
         if med > max_unb:

@@ -331,7 +331,10 @@ class BondTracker:
         t.alive = list(map(int, alive))
         for k in t.alive:
             a, b = t.pairs[k]
-            t.refs[k] = O.interactions[a, b]
+            try:
+                t.refs[k] = O.interactions[a, b]
+            except IndexError:  # erased between the last check and the save: tensile
+                t.refs[k] = None
         t.n_tensile, t.n_shear = int(counts[0]), int(counts[1])
         return t
 
@@ -340,7 +343,7 @@ class BondTracker:
         new, keep = [], []
         for k in self.alive:
             ref = self.refs[k]
-            if not ref.isReal:
+            if ref is None or not ref.isReal:
                 kind = "tensile"
             elif ref.phys.cohesionBroken:
                 kind = "shear"

@@ -20,3 +20,10 @@ dst:
   normal_stresses_kpa: [100.0, 300.0]
   variants: [fractured, intact, unbreakable]
   record_interval_mm: 0.25
+  # demo budget (6 runs in minutes): 4 % shear strain (6 mm) instead of 10 %, I = 4e-3
+  # instead of 1e-3 (benchmarks/bench_dst_rate.py: peak within a few % of the slow rate)
+  shear_strain: 0.04
+  inertial_number: 4.0e-3
+  consolidation_unbalanced: 0.05
+  quasi_static_inertial_limit: 1.0e-2
+  rotation_snapshots_mm: [3.0, 6.0]
