@@ -143,3 +143,15 @@ def test_synthetic_sample_layout(sample_dir):
     R = 0.5 * float(d["box_diameter"])
     assert np.all(np.hypot(p[:, 0], p[:, 1]) + r <= R + 1e-12)
     assert np.all(p[:, 2] - r >= -1e-12)
+
+
+def test_paper_scale_estimate_numbers():
+    from srmyade.run.estimate import paper_scale_estimate
+
+    e = paper_scale_estimate(threads=2)
+    dt = 0.5 * 0.0048 * math.sqrt(1850.0 / (0.5 * math.pi * 10e6))
+    assert e["timestep_s"] == pytest.approx(dt) and dt == pytest.approx(2.604e-5, rel=1e-3)
+    assert e["shear_velocity_m_s"] == pytest.approx(0.2999, rel=1e-3)
+    shear_steps = 0.056 / (e["shear_velocity_m_s"] * dt)
+    assert e["steps"] > shear_steps
+    assert e["wall_time_s"] == pytest.approx(78000 * e["steps"] / 7.8e5)

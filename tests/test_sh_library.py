@@ -150,3 +150,25 @@ def test_builtin_library_is_normalised():
         assert np.linalg.norm(c) < 2e-2
         assert np.allclose(np.abs(np.diag(axes[::-1])), 1, atol=5e-3)
     assert (ROOT / "srmyade" / "data" / "VCCTL-SOURCE.md").read_text().count("MIT") >= 1
+
+
+def test_merge_libraries_truncates_and_renumbers():
+    from srmyade.sh import merge_libraries, truncate
+
+    base = load_library("builtin:vcctl")
+    small = Library(base.coeffs[:2], base.degree, base.D_mm[:2], base.names[:2],
+                    base.descriptors.iloc[:2].reset_index(drop=True), base.scale_mm[:2], {})
+    low = merge_libraries([small], degree=4, roundness=False)
+    assert low.degree == 4 and low.coeffs.shape == (2, 2, 5, 5)
+    assert np.array_equal(low.coeffs, truncate(small.coeffs, 4))
+    # descriptors recomputed at degree 4: EI differs from the degree-25 value, volume is the series'
+    for k in range(2):
+        v4 = series_volume(low.coeffs[k] * low.scale_mm[k])
+        assert low.descriptors.loc[k, "volume_mm3"] == pytest.approx(v4, rel=5e-3)
+    both = merge_libraries([small, small])
+    assert len(both) == 4 and both.degree == 25
+    assert both.descriptors["block_id"].tolist() == [0, 1, 2, 3]
+    assert len(set(both.names)) == 4 and both.names[2] == small.names[0] + "#1"
+    assert np.allclose(both.D_mm, np.tile(small.D_mm, 2))
+    with pytest.raises(InputError):
+        merge_libraries([])

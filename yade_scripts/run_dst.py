@@ -274,6 +274,7 @@ def summary(spec, st, status, extra=None):
         "threads": int(os.environ.get("OMP_NUM_THREADS", "0") or 0),
         "last_checkpoint": st.get("last_checkpoint"), "warnings": st["warnings"],
         "resumed": st.get("resumed", 0),
+        "control_time_s": {k: round(v, 3) for k, v in st.get("control_time_s", {}).items()},
     }
     if st.get("energy_consolidation"):
         out["energy_consolidation"] = st["energy_consolidation"]
@@ -320,7 +321,7 @@ def run(spec, st, resumed):
                         keep_rows=st["crack_rows"] if keep else None)
     limits = divergence_limits(spec, st)
     servo = Servo(st, target, float(num["servo_gain"]), float(num["servo_max_velocity"]),
-                  every["servo_interval_steps"])
+                  every["servo_interval_steps"], ki=float(num.get("servo_integral_gain", 0.05)))
     tol = float(num["stress_tolerance"])
     ckpt_s = 60.0 * float(out.get("checkpoint_minutes", 10.0))
     ckpt_mm = out.get("checkpoint_interval_mm")
@@ -331,13 +332,21 @@ def run(spec, st, resumed):
     def wall():
         st["wall_time_s"] = time.time() - t_start
 
+    cost = st.setdefault("control_time_s", {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
+
     def common(step, d, phase):
         if tracker is not None and step % every["crack_interval_steps"] == 0:
+            t0 = time.time()
             track_cracks(st, tracker, cr, d, phase)
+            cost["tracker"] += time.time() - t0
         if patcher is not None and step % every["patch_interval_steps"] == 0:
+            t0 = time.time()
             st["n_patched"] = st.get("n_patched", 0) + patcher.patch_all()
+            cost["patcher"] += time.time() - t0
         if step % every["check_interval_steps"] == 0:
+            t0 = time.time()
             why = sc.check_divergence(limits)
+            cost["checks"] += time.time() - t0
             if why:
                 wall()
                 if tracker is not None:

@@ -105,88 +105,134 @@ def _cut_template(contains, lo, hi, r_max, rho, rng):
     return x[inside], r[inside]
 
 
-def _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, target_volume, tol, rng, n_candidates):
-    """Insert balls, without any new overlap, at the inside points farthest from existing
-    balls and the surface, until the ball volume reaches ``target_volume``."""
-    vol = 4.0 / 3.0 * np.pi * np.sum(radius ** 3)
-    if vol >= target_volume or len(pos) == 0:
-        return pos, radius, 0
+def _admissible_radius(tree, pos, radius, x, k=12):
+    """Largest radius a ball centred at each ``x`` can have without touching any ball."""
+    if len(pos) == 0:
+        return np.full(len(x), np.inf)
+    k = min(k, len(pos))
+    d, j = tree.query(x, k=k)
+    d, j = d.reshape(len(x), k), j.reshape(len(x), k)
+    return np.min(d - radius[j], axis=1)
+
+
+def _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, rng, n_candidates, *,
+               max_overlap, region=None, rounds=4):
+    """Greedy gap filling: random candidate centres in the void, each given the largest radius in
+    ``[r_min, r_max]`` that keeps every overlap below ``max_overlap * r_min`` and the ball inside
+    the surface (depth + ``wall_tol``); accepted largest-first, repeated ``rounds`` times.
+
+    ``region(depth) -> bool`` limits the candidates (e.g. to the surface band).
+    Returns (pos, radius, number added).
+    """
     cand = rng.uniform(lo, hi, (n_candidates, 3))
-    wall = sdf.depth(cand) + tol
-    cand, wall = cand[wall > r_min], wall[wall > r_min]
-    if len(cand) == 0:
-        return pos, radius, 0
-    tree = cKDTree(pos)
-    k = min(12, len(pos))
-    d, j = tree.query(cand, k=k)
-    gap = np.min(d.reshape(len(cand), k) - radius[j.reshape(len(cand), k)], axis=1)
-    gap = np.minimum(gap, wall)
-    order = np.argsort(-gap)
-    new_p, new_r = [], []
-    for idx in order:
-        g = gap[idx]
-        if g < r_min:
+    depth = sdf.depth(cand)
+    ok = depth + wall_tol >= r_min
+    if region is not None:
+        ok &= region(depth)
+    cand, wall = cand[ok], np.minimum(depth[ok] + wall_tol, r_max)
+    slack = 0.99 * max_overlap * r_min
+    n0 = len(pos)
+    for _ in range(rounds):
+        if len(cand) == 0:
             break
-        c = cand[idx]
-        if new_p:
-            dd = np.linalg.norm(np.asarray(new_p) - c, axis=1) - np.asarray(new_r)
-            g = min(g, float(dd.min()))
-            if g < r_min:
+        a = np.minimum(_admissible_radius(cKDTree(pos), pos, radius, cand) + slack, wall)
+        ok = a >= r_min
+        cand, wall, a = cand[ok], wall[ok], a[ok]
+        if len(cand) == 0:
+            break
+        order = np.argsort(-a)[:4000]
+        c, ac = cand[order], a[order]
+        # conflicts among the candidates of this round: accept greedily, largest first
+        nb = cKDTree(c).query_ball_point(c, 2.0 * r_max)
+        taken = np.zeros(len(c), bool)
+        for q in range(len(c)):
+            nq = np.asarray(nb[q], int)
+            nq = nq[taken[nq]]
+            if len(nq) and np.any(np.linalg.norm(c[nq] - c[q], axis=1) < ac[nq] + ac[q] - slack):
                 continue
-        r = min(g, float(rng.uniform(r_min, r_max)))
-        new_p.append(c)
-        new_r.append(r)
-        vol += 4.0 / 3.0 * np.pi * r ** 3
-        if vol >= target_volume:
-            break
-    if not new_p:
-        return pos, radius, 0
-    return (np.vstack([pos, np.asarray(new_p)]), np.concatenate([radius, np.asarray(new_r)]),
-            len(new_p))
+            taken[q] = True
+        pos = np.vstack([pos, c[taken]])
+        radius = np.concatenate([radius, ac[taken]])
+        rest = np.ones(len(cand), bool)
+        rest[order[taken]] = False
+        cand, wall = cand[rest], wall[rest]
+    return pos, radius, len(pos) - n0
 
 
-def _shrink_mobile(pos, radius, mobile, max_overlap):
-    """Shrink the radius of each mobile ball just enough that none of its overlaps exceeds
-    ``max_overlap`` of the smaller radius (fixed balls keep theirs)."""
+def _fit_mobile(sdf, pos, radius, mobile, wall_tol, max_overlap, r_min):
+    """Shrink mobile balls until no overlap exceeds ``max_overlap`` of the smaller radius
+    (fixed balls keep theirs) and none pokes out beyond ``wall_tol``; drop mobile balls that
+    would fall below ``r_min``. Returns (pos, radius, mobile)."""
     radius = radius.copy()
-    tree = cKDTree(pos)
-    p = tree.query_pairs(2.0 * radius.max(), output_type="ndarray")
-    if not len(p):
-        return radius
-    for _ in range(3):
+    p = cKDTree(pos).query_pairs(2.0 * radius.max(), output_type="ndarray")
+    if len(p):
+        p = p[mobile[p[:, 0]] | mobile[p[:, 1]]]
+    for _ in range(4):
+        if not len(p):
+            break
         i, j = p[:, 0], p[:, 1]
         d = np.linalg.norm(pos[j] - pos[i], axis=1)
-        excess = radius[i] + radius[j] - d - max_overlap * 0.999 * np.minimum(radius[i], radius[j])
+        excess = radius[i] + radius[j] - d - 0.99 * max_overlap * np.minimum(radius[i], radius[j])
         bad = excess > 0
         if not np.any(bad):
             break
         i, j, excess = i[bad], j[bad], excess[bad]
         mi, mj = mobile[i], mobile[j]
+        share = np.where(mi & mj, 0.5, 1.0) * excess * 1.01
         cut = np.zeros(len(radius))
-        share = np.where(mi & mj, 0.5, 1.0) * excess * 1.001
         np.maximum.at(cut, i[mi], share[mi])
         np.maximum.at(cut, j[mj], share[mj])
-        radius = radius - cut
-    return radius
+        radius -= cut
+    radius = np.where(mobile, np.minimum(radius, sdf.depth(pos) + wall_tol), radius)
+    keep = ~mobile | (radius >= r_min)
+    return pos[keep], radius[keep], mobile[keep]
 
 
 class _SignedDistance:
-    """Depth below the surface (> 0 inside) of any ``contains`` shape, from a voxel grid:
-    Euclidean distance transforms of the inside and outside voxels, interpolated trilinearly."""
+    """Depth below the surface (> 0 inside) of any ``contains`` shape.
 
-    def __init__(self, contains, lo, hi, h):
+    A voxel grid of spacing ``h``: Euclidean distance transforms of the inside and outside
+    voxels (error up to ``h / 2``); nodes within ``refine`` of the surface are then refined by
+    bisecting ``contains`` along the grid gradient (the surface point on the normal line), so
+    there the trilinear interpolation is accurate to a few per cent of ``h``.
+    """
+
+    def __init__(self, contains, lo, hi, h, refine: float = 0.0):
         from scipy import ndimage
 
         n = np.maximum(np.ceil((hi - lo) / h).astype(int) + 5, 4)
         self.lo = lo - 2 * h
         self.h = h
+        self._nd = ndimage
         axes = [self.lo[k] + h * np.arange(n[k]) for k in range(3)]
         X, Y, Z = np.meshgrid(*axes, indexing="ij")
         ins = contains(np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])).reshape(X.shape)
         d_in = ndimage.distance_transform_edt(ins) * h
         d_out = ndimage.distance_transform_edt(~ins) * h
         self.grid = np.where(ins, d_in - 0.5 * h, -(d_out - 0.5 * h))
-        self._nd = ndimage
+        if refine:
+            self._refine(contains, float(refine))
+
+    def _refine(self, contains, reach):
+        """Exact depth (10 bisections of ``contains`` along the grid normal) at the nodes within
+        ``reach`` of the surface; a node keeps its EDT value when the bisection window
+        (``+-2 h`` about the EDT estimate) does not bracket the surface."""
+        h = self.h
+        idx = np.argwhere(np.abs(self.grid) < reach)
+        if not len(idx):
+            return
+        g0 = self.grid[tuple(idx.T)]
+        pts = self.lo + h * idx
+        nrm = self.normal(pts)
+        a, b = -g0 - 2.0 * h, -g0 + 2.0 * h  # surface at pts + s * nrm, s in (a, b)
+        ok = ~contains(pts + a[:, None] * nrm) & contains(pts + b[:, None] * nrm)
+        for _ in range(10):  # 4 h / 2^10 < 0.004 h
+            m = 0.5 * (a + b)
+            inside = contains(pts + m[:, None] * nrm)
+            a, b = np.where(inside, a, m), np.where(inside, m, b)
+        s = -0.5 * (a + b)
+        ok &= np.abs(s - g0) < h
+        self.grid[tuple(idx[ok].T)] = s[ok]
 
     def depth(self, pts):
         c = ((pts - self.lo) / self.h).T
@@ -198,51 +244,90 @@ class _SignedDistance:
         g = np.column_stack([self.depth(pts + e * u) - self.depth(pts - e * u) for u in np.eye(3)])
         return g / np.maximum(np.linalg.norm(g, axis=1), 1e-12)[:, None]
 
+    def depth_normal(self, pts):
+        """Depth and inward unit normal (gradient of the trilinear interpolant) in one pass."""
+        shape = np.array(self.grid.shape)
+        c = (pts - self.lo) / self.h
+        i0 = np.clip(np.floor(c).astype(int), 0, shape - 2)
+        f = np.clip(c - i0, 0.0, 1.0)
+        g = self.grid
+        v = np.empty((len(pts), 2, 2, 2))
+        for a in (0, 1):
+            for b in (0, 1):
+                for e in (0, 1):
+                    v[:, a, b, e] = g[i0[:, 0] + a, i0[:, 1] + b, i0[:, 2] + e]
+        fx, fy, fz = f[:, 0, None, None], f[:, 1, None], f[:, 2]
+        vx = v[:, 0] * (1 - fx) + v[:, 1] * fx            # (P, 2, 2) over (y, z)
+        vxy = vx[:, 0] * (1 - fy) + vx[:, 1] * fy          # (P, 2) over z
+        d = vxy[:, 0] * (1 - fz) + vxy[:, 1] * fz
+        gz = vxy[:, 1] - vxy[:, 0]
+        dx = v[:, 1] - v[:, 0]
+        dxy = dx[:, 0] * (1 - fy) + dx[:, 1] * fy
+        gx = dxy[:, 0] * (1 - fz) + dxy[:, 1] * fz
+        dy = vx[:, 1] - vx[:, 0]
+        gy = dy[:, 0] * (1 - fz) + dy[:, 1] * fz
+        grad = np.column_stack([gx, gy, gz])
+        return d, grad / np.maximum(np.linalg.norm(grad, axis=1), 1e-12)[:, None]
 
-def _relax(sdf, pos, radius, mobile, tol, max_overlap, n_iter):
-    """FIRE minimisation of the harmonic overlap energy of the mobile balls: pairs with each
-    other and with the fixed balls, and with the surface (wall at depth ``-tol``)."""
+
+def _mobile_pairs(pos, radius, mobile, cut):
+    p = cKDTree(pos).query_pairs(cut, output_type="ndarray")
+    return p[mobile[p[:, 0]] | mobile[p[:, 1]]] if len(p) else p.reshape(0, 2)
+
+
+def _relax(sdf, pos, radius, mobile, wall_tol, max_overlap, n_iter):
+    """FIRE minimisation (Bitzek et al. 2006) of the harmonic overlap energy of the mobile balls:
+    pairs among them and with the fixed balls, and with the surface (ball surface at most
+    ``wall_tol`` outside). Returns (pos, iterations)."""
     pos = pos.copy()
     mob = np.flatnonzero(mobile)
-    if len(mob) == 0:
+    if len(mob) == 0 or n_iter <= 0:
         return pos, 0
-    tree = cKDTree(pos)
-    near = tree.query_ball_point(pos[mob], 2.0 * radius.max() + 0.5 * radius.min())
-    i = np.repeat(mob, [len(x) for x in near])
-    j = np.concatenate([np.asarray(x, int) for x in near]) if len(near) else np.zeros(0, int)
-    sel = (i != j) & ~(mobile[j] & (j < i))  # each mobile-mobile pair once
-    i, j = i[sel], j[sel]
-    skin = 0.25 * radius.min()
+    skin = 0.3 * radius.min()
+    cut = 2.0 * radius.max() + skin
+    pairs = _mobile_pairs(pos, radius, mobile, cut)
     ref = pos[mob].copy()
-    v = np.zeros((len(pos), 3))
+    v = np.zeros((len(mob), 3))
     dt, dt_max, alpha0 = 0.1, 0.5, 0.1
     alpha, n_pos = alpha0, 0
+    r_lo = float(radius.min())
+
+    def near_wall(x):  # mobile balls (indices into mob) that may meet the wall before a rebuild
+        dep = sdf.depth_normal(x[mob])[0]
+        return np.flatnonzero(dep < radius[mob] - wall_tol + skin)
+
+    wl = near_wall(pos)
 
     def forces(x):
-        f = np.zeros_like(x)
+        i, j = pairs[:, 0], pairs[:, 1]
         dv = x[j] - x[i]
         d = np.sqrt(np.einsum("ij,ij->i", dv, dv))
         delta = radius[i] + radius[j] - d
         k = delta > 0
         fv = (delta[k] / np.maximum(d[k], 1e-12))[:, None] * dv[k]
+        f = np.empty_like(x)
         for a in range(3):
             f[:, a] = np.bincount(j[k], fv[:, a], len(x)) - np.bincount(i[k], fv[:, a], len(x))
-        rel = delta[k] / np.minimum(radius[i[k]], radius[j[k]])
-        pw = radius[mob] - tol - sdf.depth(x[mob])
-        w = pw > 0
-        if np.any(w):
-            f[mob[w]] += pw[w][:, None] * sdf.normal(x[mob[w]])
-        f[~mobile] = 0.0
-        worst_w = float(np.max(pw[w] / radius[mob[w]], initial=0.0))
-        return f, float(rel.max(initial=0.0)), worst_w
+        fm = f[mob]
+        wall = 0.0
+        if len(wl):
+            dep, nrm = sdf.depth_normal(x[mob[wl]])
+            pw = radius[mob[wl]] - wall_tol - dep
+            w = pw > 0
+            fm[wl[w]] += pw[w][:, None] * nrm[w]
+            wall = float(np.max(pw / radius[mob[wl]], initial=0.0))
+        worst = float(np.max(delta[k] / np.minimum(radius[i[k]], radius[j[k]]), initial=0.0))
+        return fm, worst, wall
 
     f, worst, wall = forces(pos)
     it = 0
     for it in range(n_iter):
         if worst <= max_overlap and wall <= 0.01:
             break
-        if np.max(np.linalg.norm(pos[mob] - ref, axis=1)) > skin:
-            return _relax(sdf, pos, radius, mobile, tol, max_overlap, n_iter - it)
+        if np.max(np.linalg.norm(pos[mob] - ref, axis=1)) > 0.5 * skin:
+            pairs = _mobile_pairs(pos, radius, mobile, cut)
+            ref = pos[mob].copy()
+            wl = near_wall(pos)
         p = float(np.sum(f * v))
         if p > 0:
             v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / (np.linalg.norm(f) + 1e-300)
@@ -254,12 +339,36 @@ def _relax(sdf, pos, radius, mobile, tol, max_overlap, n_iter):
             dt, alpha, n_pos = 0.5 * dt, alpha0, 0
         v += dt * f
         step = dt * v
-        smax = np.abs(step).max() / radius.min()
+        smax = np.abs(step).max() / r_lo
         if smax > 0.05:
             step *= 0.05 / smax
-        pos += step
+        pos[mob] += step
         f, worst, wall = forces(pos)
     return pos, it
+
+
+def _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, max_overlap, rng, n_candidates, *,
+             band, rounds, growth, relax_iter):
+    """Densify the surface layer: balls within ``band`` of the surface are mobile; each round
+    fills the gaps greedily, grows the mobile radii by ``growth`` (capped at ``r_max``),
+    relaxes them (FIRE, surface as a wall) and shrinks what still overlaps or pokes out
+    (dropping balls below ``r_min``). A last gap filling ends it.
+    Returns (pos, radius, n_added, fire_iterations)."""
+    mobile = sdf.depth(pos) < radius + band
+    region = (lambda dep: dep < band + r_max)
+    n_added = n_it = 0
+    for k in range(rounds + 1):
+        pos, radius, n = _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, rng,
+                                    n_candidates, max_overlap=max_overlap, region=region)
+        mobile = np.concatenate([mobile, np.ones(n, bool)])
+        n_added += n
+        if k == rounds:
+            break
+        radius = np.where(mobile, np.minimum(radius * (1.0 + growth), r_max), radius)
+        pos, it = _relax(sdf, pos, radius, mobile, wall_tol, 0.8 * max_overlap, relax_iter)
+        n_it += it
+        pos, radius, mobile = _fit_mobile(sdf, pos, radius, mobile, wall_tol, max_overlap, r_min)
+    return pos, radius, n_added, n_it
 
 
 def _enforce(contains, pos, radius, tol, max_overlap, r_min):
@@ -304,7 +413,8 @@ def _enforce(contains, pos, radius, tol, max_overlap, r_min):
 def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: float,
                 porosity: float = 0.35, fractures=None, seed=None, volume: float | None = None,
                 surface_tol: float | None = None, max_overlap: float = 0.01,
-                bond_gap_over_r: float = 0.05, relax_iter: int = 150) -> BlockBalls:
+                bond_gap_over_r: float = 0.05, relax_iter: int = 150,
+                densify_rounds: int = 6) -> BlockBalls:
     """Fill a block with balls, mark its fracture voids and bond it.
 
     Parameters
@@ -371,13 +481,16 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
                          "lower the ball radii (block_balls.rmax_over_D)")
     pos, radius = _cut_template(shape_contains, lo, hi, r_max, r_min / r_max, rng)
     n_cut = len(pos)
-    sdf = _SignedDistance(shape_contains, lo, hi, max(r_max / 4.0, float(np.max(hi - lo)) / 120.0))
-    mobile = sdf.depth(pos) < radius + 2.0 * r_max
-    pos, n_it = _relax(sdf, pos, radius, mobile, tol - 0.5 * sdf.h, max_overlap, relax_iter)
-    radius = _shrink_mobile(pos, radius, mobile, max_overlap)
-    target = (1.0 - porosity) * V
-    pos, radius, n_added = _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, target, tol, rng,
-                                      int(np.clip(30 * V / r_max ** 3, 2000, 60000)))
+    h = max(r_max / 4.0, float(np.max(hi - lo)) / 120.0)
+    sdf = _SignedDistance(shape_contains, lo, hi, h, refine=r_max + 2.0 * h)
+    wall_tol = tol - 0.1 * min(tol, r_max)  # margin for the interpolated depth
+    keep = sdf.depth(pos) + wall_tol >= radius  # the interior: balls wholly inside
+    pos, radius = pos[keep], radius[keep]
+    n_cand = int(np.clip(30.0 * V / r_max ** 3, 2000, 200000))
+    pos, radius, n_added, n_it = _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol,
+                                          max_overlap, rng, n_cand, band=2.0 * r_max,
+                                          rounds=densify_rounds, growth=0.06,
+                                          relax_iter=relax_iter)
     pos, radius, n_removed = _enforce(shape_contains, pos, radius, tol, max_overlap, r_min)
     if len(pos) == 0:
         raise ValueError("no ball fits in the block; lower the ball radii (block_balls.rmax_over_D)")

@@ -21,7 +21,7 @@ dst:
   variants: [fractured, intact, unbreakable]
   record_interval_mm: 0.25
   # demo budget (6 runs in minutes): 4 % shear strain (6 mm) instead of 10 %, I = 4e-3
-  # instead of 1e-3 (benchmarks/bench_dst_rate.py: peak within a few % of the slow rate)
+  # instead of 1e-3 (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %)
   shear_strain: 0.04
   inertial_number: 4.0e-3
   consolidation_unbalanced: 0.05

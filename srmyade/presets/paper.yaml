@@ -131,7 +131,8 @@ dst:                        # Section 5.1
   threads: 2
   timeout_s: null
   servo_interval_steps: 5          # top-plate servo every 5 steps
-  servo_max_velocity_m_s: 0.2
+  servo_max_velocity_m_s: 1.0      # 0.2 m/s made consolidation ~3x longer (docs/yade.md)
+  servo_integral_gain: 0.05
   crack_interval_steps: 20         # bond tracker (tensile/shear classification)
   patch_interval_steps: 100        # soil-block contact parameters
   check_interval_steps: 100        # divergence and balance checks

@@ -6,7 +6,7 @@ from pathlib import Path
 from srmyade.config import Config
 from srmyade.errors import InputError
 from srmyade.progress import get_logger
-from srmyade.run.estimate import estimate_run, format_estimate
+from srmyade.run.estimate import estimate_run, format_estimate, format_paper_scale
 from srmyade.run.export import export_dst, export_ucs, read_spec
 
 __all__ = ["run_dst", "resume_dst", "run_ucs"]
@@ -39,6 +39,8 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
                          cfg=cfg, threads=threads)
     est = estimate_run(run_dir, threads=threads)
     print(format_estimate(est), flush=True)
+    if est["n_balls"] < 50000:
+        print(format_paper_scale(threads), flush=True)
     if not run:
         return run_dir, {}
     summary = _runner()(run_dir, "run_dst.py", threads=threads, timeout_s=cfg.dst.timeout_s,

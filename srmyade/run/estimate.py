@@ -1,6 +1,7 @@
 """Cost estimate of a YADE direct shear run, printed by ``srmyade run`` before it starts.
 
-steps = consolidation + shear displacement / (v dt); wall time = n_balls * steps / throughput,
+steps = consolidation (0.6 s/m x sample height of simulated time, measured) + shear
+displacement / (v dt); wall time = n_balls * steps / throughput,
 with the throughput (particle-steps per second) of the CohFrict + rolling law measured on a
 2-core machine (YADE-NOTES.md: 5.4e5 at -j1, 7.8e5 at -j2; ``benchmarks/bench_dst_scaling.py``
 re-measures it). An estimate, not a promise: dense block contacts and facets cost more.
@@ -13,11 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["estimate_run", "format_estimate", "THROUGHPUT"]
+__all__ = ["estimate_run", "format_estimate", "paper_scale_estimate", "format_paper_scale", "THROUGHPUT"]
 
 # particle-steps per second by thread count (measured, YADE 2023.02a, CohFrict + rolling)
 THROUGHPUT = {1: 5.4e5, 2: 7.8e5}
-CONSOLIDATION_STEPS_PER_BALL_DIAMETER = 2000  # typical steps to balance, per d of plate travel
+CONSOLIDATION_TIME_PER_HEIGHT = 0.6  # s of simulated time per m of sample height (measured on
+# 40 mm samples: 2700 steps x 1.3e-5 s soil only, 3100 x 3.8e-6 s with a bonded block)
 
 
 def _throughput(threads: int) -> float:
@@ -53,7 +55,8 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     dt *= float(num["timestep_safety"])
     n = int(spec.get("sample_stats", {}).get("n_balls", len(rad)))
     shear = int(math.ceil(float(num["shear_displacement"]) / (float(num["shear_velocity"]) * dt)))
-    cons = max(CONSOLIDATION_STEPS_PER_BALL_DIAMETER, int(0.2 * shear))
+    height = float(spec.get("sample_stats", {}).get("sample_height", 0.04))
+    cons = int(math.ceil(CONSOLIDATION_TIME_PER_HEIGHT * height / dt))
     wall = n * (shear + cons) / _throughput(threads)
     return {"n_balls": n, "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,
             "wall_time_s": wall, "threads": threads}
@@ -66,3 +69,29 @@ def format_estimate(est: dict) -> str:
     return (f"estimate: {est['n_balls']} balls, dt {est['timestep_s']:.3g} s, "
             f"~{est['consolidation_steps']} + {est['shear_steps']} steps, ~{human} on "
             f"{est['threads']} thread(s)")
+
+
+def paper_scale_estimate(*, threads: int = 2, n_balls: int = 78000, soil_r_min: float = 0.0048,
+                         block_r_min: float | None = None, inertial_number: float = 1e-3) -> dict:
+    """Cost of the paper's DST (560 x 400 mm box, 56 mm of shear at 100 kPa), extrapolated.
+
+    dt = 0.5 r_min sqrt(rho / E) (soil: rho 1850, E = (pi/2) 10 MPa; blocks: 2500, (pi/2) 110 MPa),
+    v from the inertial number (H = 0.4 m, d = 9.8 mm), consolidation as in :func:`estimate_run`.
+    """
+    if block_r_min is None:
+        dt = 0.5 * soil_r_min * math.sqrt(1850.0 / (0.5 * math.pi * 10e6))
+    else:
+        dt = 0.5 * block_r_min * math.sqrt(2500.0 / (0.5 * math.pi * 110e6))
+    v = inertial_number * 0.4 / (0.0098 * math.sqrt(1850.0 / 1e5))
+    steps = int(0.056 / (v * dt) + CONSOLIDATION_TIME_PER_HEIGHT * 0.4 / dt)
+    return {"n_balls": n_balls, "timestep_s": dt, "steps": steps, "shear_velocity_m_s": v,
+            "wall_time_s": n_balls * steps / _throughput(threads), "threads": threads}
+
+
+def format_paper_scale(threads: int = 2) -> str:
+    """One line: the paper-scale soil and S-RM DST cost on this many threads (extrapolated)."""
+    s = paper_scale_estimate(threads=threads)
+    b = paper_scale_estimate(threads=threads, n_balls=150000, block_r_min=0.0012)
+    return (f"paper scale (extrapolated): soil DST {s['n_balls']} balls ~{s['steps']:.2g} steps "
+            f"~{s['wall_time_s'] / 3600:.1f} h; S-RM DST ~{b['n_balls']} balls (block r_min 1.2 mm) "
+            f"~{b['steps']:.2g} steps ~{b['wall_time_s'] / 3600:.0f} h on {threads} thread(s)")

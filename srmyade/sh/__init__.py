@@ -8,7 +8,7 @@ Coefficients are pyshtools complex arrays ``(2, n+1, n+1)``, orthonormal, Condon
 - :func:`reconstruct_mesh`
 - :func:`normalise`, :func:`rotate_coeffs`
 - :func:`read_anm`, :func:`import_anm`, :func:`fit_library`
-- :class:`Library`, :func:`build_library`, :func:`load_library`
+- :class:`Library`, :func:`build_library`, :func:`load_library`, :func:`merge_libraries`
 - :func:`degree_study`
 """
 from srmyade.sh.conventions import (CSPHASE, KIND, NORMALIZATION, check_coeffs, degree_of,
@@ -18,7 +18,7 @@ from srmyade.sh.fit import SHFit, fit_mesh, fit_radius_grid
 from srmyade.sh.reconstruct import reconstruct_mesh, sphere_grid
 from srmyade.sh.normalise import normalise, rotate_coeffs
 from srmyade.sh.anm import read_anm
-from srmyade.sh.library import BUILTIN_LIBRARIES, Library, build_library, load_library
+from srmyade.sh.library import BUILTIN_LIBRARIES, Library, build_library, load_library, merge_libraries
 from srmyade.sh.meshio import load_mesh, mesh_paths
 from srmyade.sh.sources import fit_library, import_anm
 from srmyade.sh.degree_study import degree_study, smallest_degree
@@ -27,6 +27,6 @@ __all__ = [
     "NORMALIZATION", "CSPHASE", "KIND", "check_coeffs", "degree_of", "truncate", "symmetry_error",
     "make_real_symmetric", "evaluate_radius", "contains", "series_volume", "SHFit", "fit_mesh",
     "fit_radius_grid", "reconstruct_mesh", "sphere_grid", "normalise", "rotate_coeffs", "read_anm",
-    "Library", "build_library", "load_library", "BUILTIN_LIBRARIES", "load_mesh", "mesh_paths",
+    "Library", "build_library", "load_library", "merge_libraries", "BUILTIN_LIBRARIES", "load_mesh", "mesh_paths",
     "fit_library", "import_anm", "degree_study", "smallest_degree",
 ]

@@ -101,7 +101,7 @@ def _fit(args: argparse.Namespace) -> int:
     low = lib.descriptors[lib.descriptors.star_fraction < 1]
     print(f"sh fit: {len(lib)} shapes at degree {lib.degree} -> {args.out}/library.npz, library.csv")
     if len(low):
-        print(f"sh fit: {len(low)} shapes not star-shaped from their centroid (outermost hit kept): "
+        print(f"sh fit: {len(low)} shape(s) not star-shaped from their centroid (outermost hit kept): "
               + ", ".join(f"{n} ({100 * (1 - s):.1f} % of rays)" for n, s in zip(low.name, low.star_fraction)))
     return 0
 

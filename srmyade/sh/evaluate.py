@@ -131,7 +131,7 @@ def contains(coeffs, points) -> np.ndarray:
     Notes
     -----
     The shape is star-shaped from its SH origin by construction, so the radial test is exact.
-    Cost is that of :func:`evaluate_radius` (about 1e5 points per second per core at n = 25);
+    Cost is that of :func:`evaluate_radius` (about 2.5e5 points per second per core at n = 25);
     points farther than the largest possible radius (the sum of |a_n^m| |Y| bounds) skip it.
     """
     c = check_coeffs(coeffs)

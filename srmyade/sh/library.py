@@ -16,7 +16,7 @@ from srmyade.sh.conventions import CSPHASE, KIND, NORMALIZATION, check_coeffs, d
 from srmyade.sh.normalise import normalise
 from srmyade.sh.reconstruct import reconstruct_mesh
 
-__all__ = ["Library", "build_library", "load_library", "BUILTIN_LIBRARIES", "DESCRIPTOR_COLUMNS"]
+__all__ = ["Library", "build_library", "merge_libraries", "load_library", "BUILTIN_LIBRARIES", "DESCRIPTOR_COLUMNS"]
 
 _log = get_logger("sh.library")
 
@@ -128,6 +128,73 @@ def _describe(mesh, roundness: bool) -> dict:
     return describe_mesh(mesh, roundness=roundness)
 
 
+def _describe_entry(unit, scale: float, k: int, name: str, star: float, *, roundness: bool,
+                    lmax_grid: int | None) -> dict:
+    """One ``library.csv`` row: descriptors of the entry's reconstruction at real size."""
+    d = _describe(reconstruct_mesh(unit * scale, lmax_grid=lmax_grid), roundness)
+    row = {"block_id": k, "name": str(name)}
+    for col in DESCRIPTOR_COLUMNS[2:]:
+        row[col] = d.get(col, np.nan)
+    row["roundness"] = np.nan if d.get("roundness") is None else float(d["roundness"])
+    row["n_fractures"] = 0
+    row["scale_mm"] = float(scale)
+    row["star_fraction"] = float(star)
+    return row
+
+
+def merge_libraries(libraries: Sequence[Library], *, degree: int | None = None,
+                    roundness: bool = True, lmax_grid: int | None = None) -> Library:
+    """Concatenate libraries into one (e.g. CT fits + ``builtin:vcctl``).
+
+    Parameters
+    ----------
+    libraries : sequence of Library
+        At least one.
+    degree : int, optional
+        Degree of the merged library (default: the largest). Entries of a higher degree are
+        truncated and their descriptors recomputed at the new degree; lower ones are zero-padded
+        (same shape, descriptors kept).
+    roundness, lmax_grid
+        As in :func:`build_library`, for recomputed descriptors.
+
+    Returns
+    -------
+    Library
+        Entries in order; ``block_id`` renumbered; names made unique with a ``#k`` suffix.
+    """
+    libs = list(libraries)
+    if not libs or not all(isinstance(lib, Library) for lib in libs):
+        raise InputError("merge_libraries needs a non-empty sequence of srmyade.sh.Library")
+    deg = max(lib.degree for lib in libs) if degree is None else int(degree)
+    coeffs, rows, seen = [], [], {}
+    for lib in libs:
+        for k in range(len(lib)):
+            unit = truncate(lib.coeffs[k], deg)
+            name = lib.names[k]
+            if name in seen:
+                seen[name] += 1
+                name = f"{name}#{seen[name]}"
+            else:
+                seen[name] = 0
+            if deg < lib.degree:
+                star = float(lib.descriptors["star_fraction"].iloc[k]) if "star_fraction" in lib.descriptors else 1.0
+                row = _describe_entry(unit, lib.scale_mm[k], 0, name, star, roundness=roundness,
+                                      lmax_grid=lmax_grid)
+            else:
+                row = lib.descriptors.iloc[k].to_dict()
+                row["name"] = name
+            row["block_id"] = len(rows)
+            coeffs.append(unit)
+            rows.append(row)
+    desc = pd.DataFrame(rows)
+    cols = [c for c in DESCRIPTOR_COLUMNS if c in desc] + [c for c in desc if c not in DESCRIPTOR_COLUMNS]
+    desc = desc[cols]
+    meta = {"convention": _CONVENTION, "source": "merged",
+            "parts": [lib.metadata.get("source", "") for lib in libs]}
+    return Library(np.stack(coeffs), deg, desc["D_mm"].to_numpy(float), list(desc["name"]), desc,
+                   desc["scale_mm"].to_numpy(float), meta)
+
+
 def build_library(shapes: Sequence, names: Sequence[str], *, degree: int | None = None,
                   roundness: bool = True, lmax_grid: int | None = None,
                   star_fractions: Sequence[float] | None = None, metadata: dict | None = None) -> Library:
@@ -163,14 +230,7 @@ def build_library(shapes: Sequence, names: Sequence[str], *, degree: int | None 
     for k, (c, name) in enumerate(progress(list(zip(shapes, names)), desc="library", unit="shape")):
         c = truncate(check_coeffs(c, name=f"shape {name!r}"), deg)
         unit, scale, _ = normalise(c, lmax_grid=lmax_grid)
-        d = _describe(reconstruct_mesh(unit * scale, lmax_grid=lmax_grid), roundness)
-        row = {"block_id": k, "name": str(name)}
-        for col in DESCRIPTOR_COLUMNS[2:]:
-            row[col] = d.get(col, np.nan)
-        row["roundness"] = np.nan if d.get("roundness") is None else float(d["roundness"])
-        row["n_fractures"] = 0
-        row["scale_mm"] = scale
-        row["star_fraction"] = star[k]
+        row = _describe_entry(unit, scale, k, name, star[k], roundness=roundness, lmax_grid=lmax_grid)
         units.append(unit)
         scales.append(scale)
         rows.append(row)

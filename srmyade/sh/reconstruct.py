@@ -15,8 +15,8 @@ _log = get_logger("sh.reconstruct")
 
 
 def default_reconstruction_grid(degree: int) -> int:
-    """Grid degree used by :func:`reconstruct_mesh` by default: ``max(2 * degree, 8)``."""
-    return max(2 * int(degree), 8)
+    """Grid degree used by :func:`reconstruct_mesh` by default: ``max(2 * degree, 24)``."""
+    return max(2 * int(degree), 24)
 
 
 @lru_cache(maxsize=16)
@@ -77,7 +77,7 @@ def reconstruct_mesh(coeffs, *, lmax_grid: int | None = None):
         Complex coefficients ``(2, n+1, n+1)`` (srmyade convention).
     lmax_grid : int, optional
         Resolution: vertices on the Driscoll-Healy grid of this degree (2 + 2m(m-1) vertices,
-        m = 2*lmax_grid+2); default ``max(2 * n, 8)`` (n = 25: 20 606 vertices, 41 208 faces).
+        m = 2*lmax_grid+2); default ``max(2 * n, 24)`` (n = 25: 20 606 vertices, 41 208 faces).
 
     Returns
     -------
