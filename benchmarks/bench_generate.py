@@ -53,7 +53,8 @@ def _run_preset(preset: str, jobs: int, out: Path, library: str) -> dict:
     a = s["acceptance"]
     print(f"worker CPU (s): precheck {a['time_precheck_s']:.1f}, describe {a['time_describe_s']:.1f}, "
           f"roundness+r_ins {a['time_roundness_s']:.1f}; roundness evaluations "
-          f"{a['roundness_evaluations']}, skipped after another rejection {a['roundness_skipped']}")
+          f"{a['roundness_evaluations']} (descriptors then skipped for the "
+          f"{a['final_reject_roundness']} rejected by Eq. 6)")
     return s
 
 

@@ -6,15 +6,18 @@ Usage: python benchmarks/bench_pack.py [--demo]   (prints tables; figures go to 
 from __future__ import annotations
 
 import argparse
+import json
 import resource
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 
-def block_resolution_table():
+def block_resolution_table(rho=None):
+    from srmyade.config import load_config
     from srmyade.pack import RadialShape, block_balls, shape_volume, sphere_directions, template_packing
     from srmyade.sh import load_library
 
@@ -32,14 +35,15 @@ def block_resolution_table():
     lo, hi = -np.full(3, b), np.full(3, b)
     V = shape_volume(shape.contains, lo, hi, n=128)
     surf = u * shape.radius(th, ph)[:, None]
-    template_packing(0.6)
-    print(f"60 mm block (library entry {lib.names[0]}), V = {V * 1e9:.0f} mm^3")
+    rho = load_config("paper").block_balls.rmin_over_rmax if rho is None else rho
+    template_packing(rho)
+    print(f"60 mm block (library entry {lib.names[0]}), V = {V * 1e9:.0f} mm^3, r_min/r_max = {rho}")
     print(f"{'r_max/D':>8} {'balls':>7} {'bonds':>7} {'coord':>6} {'time_s':>7} {'solid_frac':>10} "
           f"{'vol_err_%':>9} {'hausdorff_mm':>12} {'mean_surf_mm':>12}")
     rows = []
     for k in (10, 20, 30):
         t0 = time.perf_counter()
-        m = block_balls(shape.contains, lo, hi, r_max=D / k, r_min=0.6 * D / k, seed=1, volume=V,
+        m = block_balls(shape.contains, lo, hi, r_max=D / k, r_min=rho * D / k, seed=1, volume=V,
                         surface_tol=0.01 * D)
         dt = time.perf_counter() - t0
         # surface error: distance from surface points to the union of balls (one-sided Hausdorff)
@@ -53,6 +57,18 @@ def block_resolution_table():
         print(f"{'1/%d' % k:>8} {row[1]:>7} {row[2]:>7} {row[3]:>6.2f} {row[4]:>7.2f} {row[5]:>10.3f} "
               f"{row[6]:>9.1f} {row[7]:>12.2f} {row[8]:>12.2f}")
     return rows
+
+
+def _find_key(d, key):
+    """First value of ``key`` anywhere in nested dicts (None if absent)."""
+    if isinstance(d, dict):
+        if key in d:
+            return d[key]
+        for v in d.values():
+            r = _find_key(v, key)
+            if r is not None:
+                return r
+    return None
 
 
 def demo_build():
@@ -69,11 +85,15 @@ def demo_build():
         build_sample(cfg, gs, f"{tmp}/s", seed=1, balance=False)
         t2 = time.perf_counter()
         s = load_sample(f"{tmp}/s")
+        info = json.loads(Path(f"{tmp}/s/sample.json").read_text())
+        sf = _find_key(info, "block_solid_fraction_mean")
         mem = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         nb = int(np.sum(s["ball_owner"] >= 0))
         print(f"demo: generate {t1 - t0:.1f} s, build (no balancing) {t2 - t1:.1f} s, peak RSS "
               f"{mem:.0f} MB, {len(s['block_size_mm'])} blocks, {nb} block balls, "
-              f"{len(s['ball_radius']) - nb} soil balls, {len(s['bonds'])} bonds")
+              f"{len(s['ball_radius']) - nb} soil balls, {len(s['bonds'])} bonds, mean block "
+              f"solid fraction {sf} (r_max/D = {cfg.block_balls.rmax_over_D}, "
+              f"r_min/r_max = {cfg.block_balls.rmin_over_rmax})")
         per_block = nb / max(len(s["block_size_mm"]), 1)
     return per_block
 
@@ -81,8 +101,10 @@ def demo_build():
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--demo", action="store_true", help="also build the demo sample")
+    ap.add_argument("--rho", type=float, default=None,
+                    help="r_min/r_max (default: the paper preset's block_balls.rmin_over_rmax)")
     a = ap.parse_args()
-    rows = block_resolution_table()
+    rows = block_resolution_table(a.rho)
     n20 = rows[1][1]
     print(f"paper-scale estimate at r_max = D/20: about {n20} balls per block (scale-free) x 4085 "
           f"blocks ~ {n20 * 4085 / 1e6:.1f} M block balls (upper bound: small blocks are less "

@@ -196,7 +196,7 @@ class FractureConfig:
 @dataclass
 class BlockBallsConfig:
     rmax_over_D: float = f(0.05, lo=0, hi=0.5, lo_open=True, doc="r_max = D/20 (paper: 10x smaller than the block radius)")
-    rmin_over_rmax: float = f(0.6, lo=0, hi=1, lo_open=True, doc="r_min / r_max")
+    rmin_over_rmax: float = f(0.4, lo=0, hi=1, lo_open=True, doc="r_min / r_max (not in the paper; 0.4 lets the surface layer reach solid fraction 0.65, docs/pack.md)")
     porosity: float = f(0.35, lo=0, hi=1, lo_open=True, hi_open=True, doc="porosity of the ball cluster (paper 0.35)")
     bond_gap_over_r: float = f(0.05, lo=0, doc="bond balls of one block whose gap < this * r_min")
     max_overlap_over_r: float = f(0.01, lo=0, doc="allowed ball overlap / smaller radius")

@@ -10,7 +10,6 @@ import os
 import signal
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -152,7 +151,10 @@ def test_bonded_block_breaks_into_counted_cracks(block_sample, tmp_path):
 @pytest.fixture(scope="session")
 def block_runs(block_sample, tmp_path_factory):
     out = tmp_path_factory.mktemp("block_runs")
-    cfg = _cfg(shear_strain=0.02, consolidation_unbalanced=0.05)
+    # weak bonds (0.1 MPa instead of 1.5) so that the block cracks within 1.2 mm of shear
+    cfg = load_config("paper", overrides={
+        "dst": {"record_interval_mm": 0.1, "shear_strain": 0.02, "consolidation_unbalanced": 0.05},
+        "materials": {"block": {"bond_tensile_mpa": 0.1, "bond_shear_mpa": 0.1}}})
     runs = {}
     for v in ("fractured", "unbreakable"):
         run_dir, summ = run_dst(block_sample, out / v, variant=v, normal_stress_kpa=200.0, cfg=cfg,
@@ -168,7 +170,10 @@ def test_fractured_block_dst(block_runs, block_sample):
     assert summ["n_balls"] == int((~d["ball_in_void"]).sum())
     assert summ["n_bonds"] == len(d["bonds"])
     assert summ["soil_block_contacts_patched"] > 0
-    _check_cracks(run_dir, summ)
+    cr = _check_cracks(run_dir, summ)
+    assert len(cr) > 0
+    spec = json.loads((run_dir / "spec.json").read_text())
+    assert spec["materials"]["block"]["normal_cohesion"] == pytest.approx(math.pi * 0.1e6)
     ts = pd.read_csv(run_dir / "timeseries.csv")
     assert ts.cracks_tensile.iloc[-1] + ts.cracks_shear.iloc[-1] <= summ["cracks_tensile"] + summ["cracks_shear"]
 

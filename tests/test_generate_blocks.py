@@ -225,3 +225,22 @@ def test_class_out_of_reach_of_the_bands_is_refused_up_front(library):
     cfg.generation.gradation[1].d_min_mm, cfg.generation.gradation[1].d_max_mm = 400.0, 500.0
     with pytest.raises(InputError, match=r"gradation\[1\].*sphericity.*empty"):
         generate_set(cfg, library, seed=1, jobs=1)
+
+
+def test_bounds_fitted_from_library_envelope_every_entry(library):
+    from srmyade.generate import fit_bounds_from_library
+
+    cfg = load_config("paper")
+    d = library.descriptors
+    b = fit_bounds_from_library(d, cfg.bounds)
+    # this library has no roundness values: the configured Eq. 6 band is kept
+    assert b.r == (cfg.bounds.roundness.slope_low, cfg.bounds.roundness.icpt_low,
+                   cfg.bounds.roundness.slope_high, cfg.bounds.roundness.icpt_high)
+    for _, row in d.iterrows():
+        assert b.shape_reason(row["D_mm"], row["la_mm"], row["lc_mm"], row["sphericity"],
+                              margin=1e-9) is None
+    # the envelope is tight: the extreme entries sit on the limits
+    la = d["la_mm"] / d["D_mm"]
+    assert b.la_over_D == pytest.approx((la.min(), la.max()))
+    lo = [b.sp_band(D)[0] - s for D, s in zip(d["D_mm"], d["sphericity"])]
+    assert max(lo) == pytest.approx(0.0, abs=1e-12)

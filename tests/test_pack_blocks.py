@@ -4,32 +4,40 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from srmyade.pack import (block_balls, bond_components, clump_mass_properties, ellipsoid_shape,
-                          lens_volume, max_overlap_ratio, segments_cross_voids, sphere_shape,
-                          sphere_directions, template_packing)
+from srmyade.config import load_config
+from srmyade.generate.io import GeneratedSet
+from srmyade.pack import (RadialShape, block_balls, bond_components, build_block_models,
+                          clump_mass_properties, ellipsoid_shape, lens_volume, max_overlap_ratio,
+                          segments_cross_voids, shape_volume, sphere_shape, sphere_directions,
+                          template_packing)
 
 D = 0.06  # 60 mm block, metres
+BB = load_config("paper").block_balls  # the default resolution: r_max = D/20
+RHO = BB.rmin_over_rmax
+R_MAX = BB.rmax_over_D * D
 
 
 @pytest.fixture(scope="module")
 def sphere_model():
     R = D / 2
-    return block_balls(sphere_shape(R), -np.full(3, R), np.full(3, R), r_max=D / 20, r_min=0.6 * D / 20,
-                       seed=3, volume=4 / 3 * np.pi * R ** 3, surface_tol=0.01 * D)
+    return block_balls(sphere_shape(R), -np.full(3, R), np.full(3, R), r_max=R_MAX,
+                       r_min=RHO * R_MAX, porosity=BB.porosity, seed=3,
+                       volume=4 / 3 * np.pi * R ** 3, surface_tol=0.01 * D)
 
 
 @pytest.fixture(scope="module")
 def ellipsoid_model():
     a, b, c = 0.6 * D, 0.45 * D, 0.3 * D
     return block_balls(ellipsoid_shape(a, b, c), -np.array([a, b, c]), np.array([a, b, c]),
-                       r_max=D / 20, r_min=0.6 * D / 20, seed=4, surface_tol=0.01 * D), (a, b, c)
+                       r_max=R_MAX, r_min=RHO * R_MAX, porosity=BB.porosity, seed=4,
+                       surface_tol=0.01 * D), (a, b, c)
 
 
 def test_template_is_dense_and_nearly_overlap_free():
-    t = template_packing(0.6)
+    t = template_packing(RHO)
     assert 0.62 < t.solid_fraction < 0.67
     assert t.max_overlap <= 0.0051
-    assert t.radius.min() >= 0.6 * t.radius.max() * 0.999
+    assert t.radius.min() >= RHO * t.radius.max() * 0.999
 
 
 def test_sphere_block_fill(sphere_model):
@@ -37,12 +45,14 @@ def test_sphere_block_fill(sphere_model):
     R = D / 2
     # every ball inside the surface within 1 % of D (exact for a sphere)
     assert np.max(np.linalg.norm(m.pos, axis=1) + m.radius) <= R + 0.01 * D + 1e-12
-    # solid fraction: see docs/pack.md (measured ~0.56 at r_max = D/20; the paper's 0.65 is
-    # not reached without overlaps)
+    # solid fraction 0.65 +- 0.03 (porosity 0.35, Section 3.3)
     sf = m.radius.__pow__(3).sum() * 4 / 3 * np.pi / (4 / 3 * np.pi * R ** 3)
     assert sf == pytest.approx(m.stats["solid_fraction"])
-    assert 0.52 < sf < 0.68
+    assert 0.62 <= sf <= 0.68
     assert max_overlap_ratio(m.pos, m.radius) <= 0.01 + 1e-9
+    assert m.radius.min() >= RHO * R_MAX * 0.999 and m.radius.max() <= R_MAX * (1 + 1e-9)
+    surf = sphere_directions(400) * R
+    assert np.max(_surface_coverage(m.pos, m.radius, surf)) <= 2 * R_MAX
 
 
 def _surface_coverage(pos, radius, surf):
@@ -58,14 +68,53 @@ def test_ellipsoid_inside_and_covered(ellipsoid_model):
     assert np.all((pts ** 2) @ (1 / np.array([a, b, c]) ** 2) <= 1 + 1e-9)
     vol = 4 / 3 * np.pi * a * b * c
     assert m.volume == pytest.approx(vol, rel=0.02)  # grid-counted volume
-    assert 0.50 < m.stats["solid_fraction"] < 0.68
+    sf = 4 / 3 * np.pi * np.sum(m.radius ** 3) / vol  # against the exact volume
+    assert 0.62 <= sf <= 0.68
     surf = sphere_directions(400) * np.array([a, b, c])  # points on the ellipsoid
-    assert np.max(_surface_coverage(m.pos, m.radius, surf)) <= 2 * D / 20
+    assert np.max(_surface_coverage(m.pos, m.radius, surf)) <= 2 * R_MAX
     assert max_overlap_ratio(m.pos, m.radius) <= 0.01 + 1e-9
 
 
-def test_intact_bond_graph_connected(sphere_model, ellipsoid_model):
-    for m in (sphere_model, ellipsoid_model[0]):
+@pytest.fixture(scope="module")
+def sh_model():
+    """A generated-style SH block (first builtin library shape, unit volume, scaled so that its
+    intermediate extent is 60 mm) through the build's own path and the default config."""
+    from srmyade.sh import load_library, normalise
+
+    unit, _, _ = normalise(load_library("builtin:vcctl").coeffs[0])
+    probe = RadialShape.from_sh(unit, 1.0)
+    u = sphere_directions(4000)
+    th, ph = np.arccos(u[:, 2]), np.arctan2(u[:, 1], u[:, 0])
+    pts = u * probe.radius(th, ph)[:, None]
+    scale = D / np.ptp(pts[:, 1])  # normalised frame: long z, intermediate y, short x
+    shape = RadialShape.from_sh(unit, scale)
+    b = shape.r_max * 1.02
+    vol = shape_volume(shape.contains, -np.full(3, b), np.full(3, b), n=128)
+    gs = GeneratedSet(block_coeffs=unit[None], block_scale=np.array([scale]),
+                      block_D_mm=np.array([D * 1e3]), block_volume_mm3=np.array([vol * 1e9]),
+                      block_class=np.zeros(1, int), frac_block=np.zeros(0, int),
+                      frac_center=np.zeros((0, 3)), frac_half_extents=np.zeros((0, 3)),
+                      frac_rotation=np.zeros((0, 3, 3)), frac_theta_deg=np.zeros(0),
+                      frac_gamma_deg=np.zeros(0), degree=unit.shape[-1] - 1)
+    m = build_block_models(gs, BB, seed=7, jobs=1).models[0]
+    return m, shape, vol, pts * scale
+
+
+def test_sh_block_fill(sh_model):
+    m, shape, vol, surf = sh_model
+    assert m.volume == pytest.approx(vol)
+    sf = 4 / 3 * np.pi * np.sum(m.radius ** 3) / vol
+    assert 0.62 <= sf <= 0.68
+    tol = 0.01 * D
+    u = sphere_directions(200)
+    probes = (m.pos[:, None, :] + (m.radius - tol)[:, None, None] * u[None]).reshape(-1, 3)
+    assert np.all(shape.contains(probes))
+    assert np.max(_surface_coverage(m.pos, m.radius, surf[::4])) <= 2 * R_MAX
+    assert max_overlap_ratio(m.pos, m.radius) <= 0.01 + 1e-9
+
+
+def test_intact_bond_graph_connected(sphere_model, ellipsoid_model, sh_model):
+    for m in (sphere_model, ellipsoid_model[0], sh_model[0]):
         n, _ = bond_components(m.n, m.bonds_intact)
         assert n == 1
         assert m.stats["coordination_intact"] > 3.0
@@ -80,7 +129,7 @@ def test_fracture_void_and_bonds():
     R = D / 2
     rot = np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))[0]
     frac = (np.array([0.003, -0.002, 0.001]), np.array([0.012, 0.008, 0.0015]), rot)
-    m = block_balls(sphere_shape(R), -np.full(3, R), np.full(3, R), r_max=D / 20, r_min=0.6 * D / 20,
+    m = block_balls(sphere_shape(R), -np.full(3, R), np.full(3, R), r_max=R_MAX, r_min=RHO * R_MAX,
                     seed=5, volume=4 / 3 * np.pi * R ** 3, surface_tol=0.01 * D, fractures=[frac])
     c, h, Q = frac
     # independent check: dense points on every kept ball's surface and inside it stay out of the box

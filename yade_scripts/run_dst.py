@@ -29,7 +29,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)) if "__file__" in g
 sys.path.insert(0, os.getcwd())
 import srm_common as sc  # noqa: E402
 from yade import O, geom, utils  # noqa: E402
-import yade  # noqa: E402
 
 RUN_DIR = os.getcwd()
 TS_COLUMNS = ["time_s", "step", "shear_disp_mm", "vertical_disp_mm", "shear_stress_kpa",
@@ -377,7 +376,7 @@ def run(spec, st, resumed):
                 unb = utils.unbalancedForce()
                 ok_count = ok_count + 1 if (err < 0.5 * tol and unb < cu) else 0
                 if k % (10 * every["check_interval_steps"]) == 0:
-                    sc.progress(0.1 * min(1.0, k / max_steps),
+                    sc.progress(0.1 * min(1.0, max(sig, 0.0) / target),
                                 "consolidation step %d sigma %.1f kPa unbalanced %.3g" % (k, sig / 1e3, unb))
                 if ok_count >= 3:
                     break
@@ -489,10 +488,14 @@ def run(spec, st, resumed):
     cr.close()
     extra = {}
     bare = int(num.get("bare_loop_steps", 0))
-    if bare > 0:  # benchmark: the same scene stepped by YADE alone, no Python in the loop
+    if bare > 0:  # benchmark: the same scene stepped without any of our control code
         t0 = time.time()
-        O.run(bare, True)
+        for _ in range(bare):
+            O.step()
         extra["bare_loop_particle_steps_per_s"] = st["n_balls"] * bare / (time.time() - t0)
+        t0 = time.time()
+        O.run(bare, True)  # YADE's own loop (its thread), no Python at all
+        extra["bare_orun_particle_steps_per_s"] = st["n_balls"] * bare / (time.time() - t0)
     wall()
     return summary(spec, st, "ok", extra)
 

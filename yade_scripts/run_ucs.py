@@ -13,7 +13,6 @@ below ``(1 - post_peak_drop)`` of the peak. Exit code 3 = diverged, 2 = bad run 
 """
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time

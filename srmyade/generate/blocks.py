@@ -142,7 +142,7 @@ def new_stats() -> dict:
     # times are CPU seconds of the worker (time.process_time), robust to a busy machine
     st = {"candidates": 0, "accepted": 0, "precheck_rejected": 0, "final_rejected": 0,
           "time_precheck_s": 0.0, "time_describe_s": 0.0, "time_roundness_s": 0.0,
-          "roundness_evaluations": 0, "roundness_skipped": 0}
+          "roundness_evaluations": 0}
     for r in REJECT_REASONS:
         st[f"precheck_reject_{r}"] = 0
         st[f"final_reject_{r}"] = 0
@@ -203,7 +203,10 @@ def _final_describe(coeffs: np.ndarray, grid: LibraryGrid, bounds: BlockBounds, 
 
     The blend of normalised library shapes keeps their frame (long axis near z, short near x);
     it is not re-rotated (``srmyade.sh.normalise`` would cost more than all the rest), its exact
-    principal axes are returned instead and define the fracture orientations.
+    principal axes are returned instead and define the fracture orientations. Eqs. 1 and 3 were
+    decided exactly by the grid pre-check on this very mesh, so roundness (Eq. 6) is decided
+    first and the other descriptors are only computed for blocks that are kept; Eqs. 1 and 3
+    are then re-checked on them (round-off guard).
     """
     from srmyade.morphology import inscribed_radius, roundness
     from srmyade.sh import reconstruct_mesh, series_volume
@@ -211,23 +214,26 @@ def _final_describe(coeffs: np.ndarray, grid: LibraryGrid, bounds: BlockBounds, 
     t0 = time.process_time()
     unit = coeffs / series_volume(coeffs) ** (1.0 / 3.0)   # unit volume; frame of the blend kept
     mesh = reconstruct_mesh(unit, lmax_grid=grid.lmax_grid)
+    st["time_describe_s"] += time.process_time() - t0
+    r_ins = R = None
+    if bounds.use_roundness:
+        t0 = time.process_time()
+        coarse = mesh if grid.lmax_grid <= rins_lmax else reconstruct_mesh(unit, lmax_grid=rins_lmax)
+        r_ins = float(inscribed_radius(coarse))
+        R = float(roundness(mesh, r_ins=r_ins, neighbourhood=neighbourhood))
+        st["time_roundness_s"] += time.process_time() - t0
+        st["roundness_evaluations"] += 1
+        if not bounds.roundness_ok(D, R):
+            st["final_rejected"] += 1
+            st["final_reject_roundness"] += 1
+            return None
+    t0 = time.process_time()
     desc, axes = _describe_unit(mesh, False, form_threshold)
+    desc["roundness"], desc["r_ins_mm"] = R, r_ins
     D_unit = float(desc["D_mm"])
     reason = bounds.shape_reason(D, D * desc["la_mm"] / D_unit, D * desc["lc_mm"] / D_unit,
                                  float(desc["sphericity"]))
     st["time_describe_s"] += time.process_time() - t0
-    if reason is None and bounds.use_roundness:
-        t0 = time.process_time()
-        coarse = mesh if grid.lmax_grid <= rins_lmax else reconstruct_mesh(unit, lmax_grid=rins_lmax)
-        desc["r_ins_mm"] = float(inscribed_radius(coarse))
-        R = float(roundness(mesh, r_ins=desc["r_ins_mm"], neighbourhood=neighbourhood))
-        st["time_roundness_s"] += time.process_time() - t0
-        st["roundness_evaluations"] += 1
-        desc["roundness"] = R
-        if not bounds.roundness_ok(D, R):
-            reason = "roundness"
-    elif bounds.use_roundness:
-        st["roundness_skipped"] += 1
     if reason is not None:
         st["final_rejected"] += 1
         st[f"final_reject_{reason}"] += 1

@@ -393,7 +393,7 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
                      "total": time.perf_counter() - t_start},
         "skips": {"roundness_computed": bounds.use_roundness,
                   "roundness_evaluations": all_stats["roundness_evaluations"],
-                  "roundness_skipped_after_other_rejection": all_stats["roundness_skipped"],
+                  "descriptors_skipped_after_roundness_rejection": all_stats["final_reject_roundness"],
                   "precheck_rejections_without_sh_work": all_stats["precheck_rejected"]},
     }
     return gs, rows, summary

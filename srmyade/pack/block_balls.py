@@ -18,6 +18,8 @@ __all__ = ["BlockBalls", "block_balls", "max_overlap_ratio"]
 
 _DIRS = sphere_directions(26)
 _DIRS_FINE = sphere_directions(160)  # final check: gaps between probes < 1 % of r
+_BAND = 3.0     # surface layer relaxed and densified: balls within 3 r_max of the surface
+_GROWTH = 0.03  # radius growth of the mobile balls per densification round
 
 
 @dataclass
@@ -39,7 +41,9 @@ class BlockBalls:
     stats : dict
         ``solid_fraction`` (all balls / volume), ``solid_fraction_fractured``,
         ``coordination_intact``, ``coordination_fractured``, ``components_intact``,
-        ``components_fractured``, ``max_overlap`` (/ smaller radius), ``n_removed``...
+        ``components_fractured``, ``max_overlap`` (/ smaller radius), ``n_cut`` (template
+        balls), ``n_added`` (gap filling), ``n_removed``, ``n_rattlers_attached``,
+        ``relax_iterations``...
     """
 
     pos: np.ndarray
@@ -53,6 +57,12 @@ class BlockBalls:
     @property
     def n(self) -> int:
         return len(self.radius)
+
+
+def _norm(a: np.ndarray) -> float:
+    """Euclidean norm of a whole array without BLAS (``np.linalg.norm`` calls a threaded
+    ``dot`` that stalls on a loaded machine)."""
+    return float(np.sqrt(np.einsum("ij,ij->", a, a)))
 
 
 def max_overlap_ratio(pos: np.ndarray, radius: np.ndarray) -> float:
@@ -116,13 +126,13 @@ def _admissible_radius(tree, pos, radius, x, k=12):
 
 
 def _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, rng, n_candidates, *,
-               max_overlap, region=None, rounds=4):
+               max_overlap, region=None, rounds=4, budget=np.inf):
     """Greedy gap filling: random candidate centres in the void, each given the largest radius in
     ``[r_min, r_max]`` that keeps every overlap below ``max_overlap * r_min`` and the ball inside
     the surface (depth + ``wall_tol``); accepted largest-first, repeated ``rounds`` times.
 
-    ``region(depth) -> bool`` limits the candidates (e.g. to the surface band).
-    Returns (pos, radius, number added).
+    ``region(depth) -> bool`` limits the candidates (e.g. to the surface band); no more balls
+    are added once their volume exceeds ``budget``. Returns (pos, radius, number added).
     """
     cand = rng.uniform(lo, hi, (n_candidates, 3))
     depth = sdf.depth(cand)
@@ -133,7 +143,7 @@ def _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, rng, n_candidat
     slack = 0.99 * max_overlap * r_min
     n0 = len(pos)
     for _ in range(rounds):
-        if len(cand) == 0:
+        if len(cand) == 0 or budget <= 0:
             break
         a = np.minimum(_admissible_radius(cKDTree(pos), pos, radius, cand) + slack, wall)
         ok = a >= r_min
@@ -151,6 +161,9 @@ def _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, rng, n_candidat
             if len(nq) and np.any(np.linalg.norm(c[nq] - c[q], axis=1) < ac[nq] + ac[q] - slack):
                 continue
             taken[q] = True
+            budget -= 4.0 / 3.0 * np.pi * ac[q] ** 3
+            if budget <= 0:
+                break
         pos = np.vstack([pos, c[taken]])
         radius = np.concatenate([radius, ac[taken]])
         rest = np.ones(len(cand), bool)
@@ -283,7 +296,7 @@ def _relax(sdf, pos, radius, mobile, wall_tol, max_overlap, n_iter):
     mob = np.flatnonzero(mobile)
     if len(mob) == 0 or n_iter <= 0:
         return pos, 0
-    skin = 0.3 * radius.min()
+    skin = 0.5 * radius.min()
     cut = 2.0 * radius.max() + skin
     pairs = _mobile_pairs(pos, radius, mobile, cut)
     ref = pos[mob].copy()
@@ -330,7 +343,7 @@ def _relax(sdf, pos, radius, mobile, wall_tol, max_overlap, n_iter):
             wl = near_wall(pos)
         p = float(np.sum(f * v))
         if p > 0:
-            v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / (np.linalg.norm(f) + 1e-300)
+            v = (1 - alpha) * v + alpha * _norm(v) * f / (_norm(f) + 1e-300)
             n_pos += 1
             if n_pos > 5:
                 dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha
@@ -348,21 +361,23 @@ def _relax(sdf, pos, radius, mobile, wall_tol, max_overlap, n_iter):
 
 
 def _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, max_overlap, rng, n_candidates, *,
-             band, rounds, growth, relax_iter):
+             band, rounds, growth, relax_iter, target):
     """Densify the surface layer: balls within ``band`` of the surface are mobile; each round
     fills the gaps greedily, grows the mobile radii by ``growth`` (capped at ``r_max``),
     relaxes them (FIRE, surface as a wall) and shrinks what still overlaps or pokes out
-    (dropping balls below ``r_min``). A last gap filling ends it.
-    Returns (pos, radius, n_added, fire_iterations)."""
+    (dropping balls below ``r_min``). A last gap filling ends it; it stops early once the
+    ball volume reaches ``target``. Returns (pos, radius, n_added, fire_iterations)."""
     mobile = sdf.depth(pos) < radius + band
     region = (lambda dep: dep < band + r_max)
     n_added = n_it = 0
     for k in range(rounds + 1):
+        budget = target - 4.0 / 3.0 * np.pi * np.sum(radius ** 3)
         pos, radius, n = _fill_gaps(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, rng,
-                                    n_candidates, max_overlap=max_overlap, region=region)
+                                    n_candidates, max_overlap=max_overlap, region=region,
+                                    budget=budget)
         mobile = np.concatenate([mobile, np.ones(n, bool)])
         n_added += n
-        if k == rounds:
+        if k == rounds or 4.0 / 3.0 * np.pi * np.sum(radius ** 3) >= target:
             break
         radius = np.where(mobile, np.minimum(radius * (1.0 + growth), r_max), radius)
         pos, it = _relax(sdf, pos, radius, mobile, wall_tol, 0.8 * max_overlap, relax_iter)
@@ -371,20 +386,52 @@ def _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, max_overlap, rng,
     return pos, radius, n_added, n_it
 
 
-def _enforce(contains, pos, radius, tol, max_overlap, r_min):
-    """Shrink (down to ``r_min``) or drop balls that poke out of the surface beyond ``tol``;
-    drop balls overlapping beyond the limit (the one in most such pairs first)."""
-    radius = radius.copy()
-    for _ in range(8):
-        frac, _ = _outside_fraction(contains, pos, np.maximum(radius - 0.9 * tol, 0.0), _DIRS_FINE)
-        out = frac > 0
-        if not np.any(out):
-            break
-        radius[out] *= 0.95
+def _inside_radius(contains, pos, radius, tol, n_bisect: int = 8):
+    """Largest radius ``<= radius`` of each ball whose probe points (160 directions, at the
+    radius minus ``0.9 tol``) are all inside the shape; 0 when the centre is outside."""
+    radius = np.asarray(radius, float).copy()
     frac, _ = _outside_fraction(contains, pos, np.maximum(radius - 0.9 * tol, 0.0), _DIRS_FINE)
-    keep = (frac == 0) & contains(pos) & (radius >= r_min * 0.999)
+    out = np.flatnonzero(frac > 0)
+    if not len(out):
+        return radius
+    lo_r = np.zeros(len(out))
+    hi_r = radius[out]
+    for _ in range(n_bisect):
+        mid = 0.5 * (lo_r + hi_r)
+        f, _ = _outside_fraction(contains, pos[out], np.maximum(mid - 0.9 * tol, 0.0), _DIRS_FINE)
+        lo_r, hi_r = np.where(f > 0, lo_r, mid), np.where(f > 0, mid, hi_r)
+    radius[out] = np.where(contains(pos[out]), lo_r, 0.0)
+    return radius
+
+
+def _enforce(contains, pos, radius, tol, max_overlap, r_min):
+    """Shrink balls poking out of the surface beyond ``tol`` to the exact fitting radius, and
+    balls overlapping beyond the limit (the larger of a pair); drop what falls below ``r_min``,
+    then drop balls still overlapping beyond the limit (the one in most such pairs first).
+    Returns (pos, radius, number dropped)."""
+    radius = _inside_radius(contains, pos, radius, tol)
+    keep = radius >= r_min * 0.999
     pos, radius = pos[keep], radius[keep]
     removed = int(np.count_nonzero(~keep))
+    for _ in range(3):
+        if len(pos) < 2:
+            break
+        p = cKDTree(pos).query_pairs(2.0 * radius.max(), output_type="ndarray")
+        if not len(p):
+            break
+        d = np.linalg.norm(pos[p[:, 1]] - pos[p[:, 0]], axis=1)
+        r0, r1 = radius[p[:, 0]], radius[p[:, 1]]
+        excess = r0 + r1 - d - 0.999 * max_overlap * np.minimum(r0, r1)
+        bad = excess > 0
+        if not np.any(bad):
+            break
+        big = np.where(r0 >= r1, p[:, 0], p[:, 1])[bad]
+        cut = np.zeros(len(radius))
+        np.maximum.at(cut, big, excess[bad] * 1.001)
+        radius = np.maximum(radius - cut, 0.0)
+        keep = radius >= r_min * 0.999
+        pos, radius = pos[keep], radius[keep]
+        removed += int(np.count_nonzero(~keep))
     while len(pos) > 1:
         tree = cKDTree(pos)
         p = tree.query_pairs(2.0 * radius.max(), output_type="ndarray")
@@ -408,6 +455,60 @@ def _enforce(contains, pos, radius, tol, max_overlap, r_min):
         pos, radius = pos[~drop], radius[~drop]
         removed += int(drop.sum())
     return pos, radius, removed
+
+
+def _attach_rattlers(contains, pos, radius, r_min, r_max, tol, max_overlap, bond_gap, passes=3):
+    """Bring every ball without a near contact (a "rattler": no gap below ``bond_gap`` times
+    the smaller radius) into contact with its nearest ball: grow it by the gap (if it stays
+    within ``r_max`` and inside the surface), else move it toward that ball by the gap.
+    Other gaps shrink by at most the same step, so no overlap beyond ``0.5 max_overlap r_min``
+    appears; changes that would still break a limit are undone. Returns (pos, radius, n fixed)."""
+    pos, radius = pos.copy(), radius.copy()
+    eps = 0.5 * max_overlap * r_min
+    n_fixed = 0
+    for _ in range(passes):
+        if len(pos) < 2:
+            break
+        k = min(13, len(pos))
+        d, j = cKDTree(pos).query(pos, k=k)
+        d, j = d[:, 1:], j[:, 1:]
+        gap = d - radius[:, None] - radius[j]
+        near = gap < bond_gap * np.minimum(radius[:, None], radius[j])
+        ratt = ~np.any(near, axis=1)
+        if not np.any(ratt):
+            break
+        col = np.argmin(gap, axis=1)
+        rows = np.arange(len(pos))
+        jn, g = j[rows, col], gap[rows, col]
+        sel = np.flatnonzero(ratt & ~(ratt[jn] & (jn < rows)))
+        step = g[sel] + eps
+        new_r = radius[sel] + step
+        fits = _inside_radius(contains, pos[sel], new_r, tol) >= new_r * (1 - 1e-9)
+        grow = (new_r <= r_max) & fits
+        u = pos[jn[sel]] - pos[sel]
+        u /= np.maximum(np.linalg.norm(u, axis=1), 1e-300)[:, None]
+        moved = pos[sel] + step[:, None] * u
+        fits = _inside_radius(contains, moved, radius[sel], tol) >= radius[sel] * (1 - 1e-9)
+        move = ~grow & fits
+        old_p, old_r = pos[sel].copy(), radius[sel].copy()
+        radius[sel[grow]] = new_r[grow]
+        pos[sel[move]] = moved[move]
+        changed = np.zeros(len(pos), bool)
+        changed[sel[grow | move]] = True
+        # undo the changes that break the overlap limit (two rattlers growing toward each other)
+        p = cKDTree(pos).query_pairs(2.0 * radius.max(), output_type="ndarray")
+        if len(p):
+            p = p[changed[p[:, 0]] | changed[p[:, 1]]]
+            dd = np.linalg.norm(pos[p[:, 1]] - pos[p[:, 0]], axis=1)
+            r0, r1 = radius[p[:, 0]], radius[p[:, 1]]
+            ov = (r0 + r1 - dd) / np.minimum(r0, r1)
+            bad = np.unique(p[ov > max_overlap].ravel())
+            bad = bad[changed[bad]]
+            back = np.isin(sel, bad)
+            pos[sel[back]], radius[sel[back]] = old_p[back], old_r[back]
+            changed[bad] = False
+        n_fixed += int(changed.sum())
+    return pos, radius, n_fixed
 
 
 def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: float,
@@ -441,7 +542,10 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
     bond_gap_over_r : float
         Bond pairs whose gap is below this times the smaller radius (see :func:`bond_pairs`).
     relax_iter : int
-        Iterations of the surface-layer relaxation.
+        FIRE iterations per densification round.
+    densify_rounds : int
+        Rounds of gap filling + growth + relaxation of the surface layer (12 instead of 6 gains
+        0.01-0.03 of solid fraction at r_max = D/10 for twice the time; nothing at D/20).
 
     Returns
     -------
@@ -454,16 +558,32 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
 
     Notes
     -----
-    Steps: (1) the periodic template packing (:func:`template_packing`, solid fraction about
-    0.64) is scaled to ``r_max``, tiled, rotated and shifted at random and cut: a ball is kept
-    when its centre is inside; (2) balls near the surface and the gaps the cut leaves there are
-    completed by inserting balls at the inside points farthest from any ball until the ball
-    volume reaches ``(1 - porosity) V``; (3) the surface layer (balls within ``2 r_max`` of the
-    surface, found by probing 26 directions) is relaxed by collective rearrangement against the
-    surface; (4) balls still poking out by more than ``surface_tol`` or overlapping by more than
-    ``max_overlap`` are removed; (5) balls meeting a void cuboid are marked ``in_void``; (6)
-    bonds (:func:`bond_pairs`) for the intact and the fractured ball sets. The balls of the
-    three variants are the same; only ``in_void`` and the bonds differ.
+    Target: ball volume = ``(1 - porosity) V`` (paper 0.65 V), overlaps at most ``max_overlap``
+    of the smaller radius, every ball inside the surface within ``surface_tol``.
+
+    1. Interior: the periodic template packing (:func:`template_packing`, solid fraction about
+       0.645 for ``r_min/r_max = 0.4``) scaled to ``r_max``, tiled, randomly rotated and shifted,
+       and cut: balls wholly inside (depth of the centre >= radius - tolerance) are kept.
+    2. Depth: a signed-distance grid of the shape (voxel EDT, spacing ``r_max/4``, refined to
+       ~1 % of ``r_max`` near the surface by bisecting ``contains`` along the normal).
+    3. Surface layer (balls within ``3 r_max`` of the surface and all added balls are mobile),
+       ``densify_rounds`` times: greedy gap filling (random candidate centres in the layer, each
+       given the largest admissible radius in ``[r_min, r_max]`` -- the distance to the nearest
+       ball surface, plus the overlap allowance, and the depth plus the tolerance -- accepted
+       largest-first); growth of the mobile radii by 3 % (capped at ``r_max``); FIRE relaxation
+       of the harmonic overlap energy with the surface as a wall; shrinking of what still
+       overlaps or pokes out (mobile balls below ``r_min`` are dropped). A last gap filling
+       ends it; it stops once the ball volume reaches the target. The growth-relaxation is a
+       confined Lubachevsky-Stillinger compression: it removes most of the wall effect, which
+       in a plain cut leaves the outer ``r_max`` at solid fraction ~0.3.
+    4. Exact check: probe points (160 directions) give each ball its exact fitting radius
+       (bisection); pairs still overlapping beyond the limit shrink the larger ball; what falls
+       below ``r_min`` is dropped.
+    5. Rattlers (balls with no near contact) are grown or moved by their gap onto the nearest
+       ball, so bonds are real contacts.
+    6. Balls meeting a void cuboid are marked ``in_void``; bonds (:func:`bond_pairs`) for the
+       intact and the fractured ball sets. The balls of the three variants are the same; only
+       ``in_void`` and the bonds differ.
     """
     lo, hi = np.asarray(bounds_min, float), np.asarray(bounds_max, float)
     if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
@@ -488,10 +608,12 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
     pos, radius = pos[keep], radius[keep]
     n_cand = int(np.clip(30.0 * V / r_max ** 3, 2000, 200000))
     pos, radius, n_added, n_it = _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol,
-                                          max_overlap, rng, n_cand, band=2.0 * r_max,
-                                          rounds=densify_rounds, growth=0.06,
-                                          relax_iter=relax_iter)
+                                          max_overlap, rng, n_cand, band=_BAND * r_max,
+                                          rounds=int(densify_rounds), growth=_GROWTH,
+                                          relax_iter=relax_iter, target=(1.0 - porosity) * V)
     pos, radius, n_removed = _enforce(shape_contains, pos, radius, tol, max_overlap, r_min)
+    pos, radius, n_attached = _attach_rattlers(shape_contains, pos, radius, r_min, r_max, tol,
+                                               max_overlap, bond_gap_over_r)
     if len(pos) == 0:
         raise ValueError("no ball fits in the block; lower the ball radii (block_balls.rmax_over_D)")
     in_void = balls_in_voids(pos, radius, frs) if frs else np.zeros(len(pos), bool)
@@ -506,7 +628,7 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
     ncf, labf = bond_components(len(pos), bonds)
     stats = {
         "n_balls": len(pos), "n_void": int(in_void.sum()), "n_cut": n_cut, "n_added": n_added,
-        "n_removed": n_removed, "relax_iterations": n_it,
+        "n_removed": n_removed, "n_rattlers_attached": n_attached, "relax_iterations": n_it,
         "solid_fraction": float(ball_vol.sum() / V),
         "solid_fraction_fractured": float(ball_vol[~in_void].sum() / V),
         "max_overlap": max_overlap_ratio(pos, radius),

@@ -140,8 +140,8 @@ def _fire(pos, radius, box, *, n_steps, tol):
             break
         p = float(np.sum(f * v))
         if p > 0:
-            fn = np.linalg.norm(f) + 1e-300
-            v = (1 - alpha) * v + alpha * np.linalg.norm(v) * f / fn
+            fn = np.sqrt(np.einsum("ij,ij->", f, f)) + 1e-300  # not np.linalg.norm: threaded BLAS
+            v = (1 - alpha) * v + alpha * np.sqrt(np.einsum("ij,ij->", v, v)) * f / fn
             n_pos += 1
             if n_pos > 5:
                 dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha

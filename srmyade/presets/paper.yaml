@@ -80,7 +80,7 @@ fractures:                  # Sections 2.3, 3.2; Eqs. 7-11, 18-19 (errata: see d
 
 block_balls:                # Section 3.3
   rmax_over_D: 0.05         # r_max = (D/2)/10
-  rmin_over_rmax: 0.6
+  rmin_over_rmax: 0.4       # not in the paper; 0.4 reaches porosity 0.35 (docs/pack.md)
   porosity: 0.35
   bond_gap_over_r: 0.05
   max_overlap_over_r: 0.01
