@@ -514,8 +514,8 @@ def _attach_rattlers(contains, pos, radius, r_min, r_max, tol, max_overlap, bond
 def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: float,
                 porosity: float = 0.35, fractures=None, seed=None, volume: float | None = None,
                 surface_tol: float | None = None, max_overlap: float = 0.01,
-                bond_gap_over_r: float = 0.05, relax_iter: int = 150,
-                densify_rounds: int = 6) -> BlockBalls:
+                bond_gap_over_r: float = 0.05, relax_iter: int = 100,
+                densify_rounds: int = 10) -> BlockBalls:
     """Fill a block with balls, mark its fracture voids and bond it.
 
     Parameters
@@ -544,8 +544,8 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
     relax_iter : int
         FIRE iterations per densification round.
     densify_rounds : int
-        Rounds of gap filling + growth + relaxation of the surface layer (12 instead of 6 gains
-        0.01-0.03 of solid fraction at r_max = D/10 for twice the time; nothing at D/20).
+        Rounds of gap filling + growth + relaxation of the surface layer (they stop early once
+        the target is reached; 10 instead of 6 gains ~0.005-0.012 on flat SH blocks at D/20).
 
     Returns
     -------
@@ -601,7 +601,7 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
                          "lower the ball radii (block_balls.rmax_over_D)")
     pos, radius = _cut_template(shape_contains, lo, hi, r_max, r_min / r_max, rng)
     n_cut = len(pos)
-    h = max(r_max / 4.0, float(np.max(hi - lo)) / 120.0)
+    h = max(r_max / 3.0, float(np.max(hi - lo)) / 90.0)
     sdf = _SignedDistance(shape_contains, lo, hi, h, refine=r_max + 2.0 * h)
     wall_tol = tol - 0.1 * min(tol, r_max)  # margin for the interpolated depth
     keep = sdf.depth(pos) + wall_tol >= radius  # the interior: balls wholly inside
