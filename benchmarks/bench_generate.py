@@ -64,14 +64,14 @@ def _skip_study(library: str) -> None:
     from srmyade.sh import load_library
 
     lib = load_library(library)
-    print("\n== skip study: one class 40-60 mm, 0.4 % of the paper box, jobs=1 ==")
+    print("\n== skip study: one class 10-20 mm, 0.05 % of the paper box, jobs=1 ==")
     rows = []
     for label, use_r, pre in (("pre-check + roundness", True, True),
                               ("no pre-check + roundness", True, False),
                               ("pre-check, no roundness", False, True)):
         cfg = load_config("paper")
-        cfg.generation.gradation = [cfg.generation.gradation[2]]
-        cfg.generation.gradation[0].vbp_pct = 0.4
+        cfg.generation.gradation = [cfg.generation.gradation[0]]
+        cfg.generation.gradation[0].vbp_pct = 0.05
         cfg.generation.gradation[0].count = None
         cfg.bounds.use_roundness = use_r
         t0 = time.perf_counter()
@@ -89,8 +89,9 @@ def _skip_study(library: str) -> None:
     pre, nopre = rows[0], rows[1]
     per_pre = pre[5] / max(pre[2], 1)
     per_desc = nopre[6] / max(nopre[2], 1)
-    print(f"per candidate: grid pre-check {1000 * per_pre:.1f} ms vs SH scaling + mesh + "
-          f"descriptors {1000 * per_desc:.1f} ms")
+    per_r = pre[7] / max(rows[0][2] - rows[0][3], 1)
+    print(f"per candidate: grid pre-check {1000 * per_pre:.1f} ms; SH scaling + mesh + descriptors "
+          f"{1000 * per_desc:.1f} ms; roundness + inscribed sphere {1000 * per_r:.1f} ms")
 
     cfg = load_config("paper")
     cfg.generation.gradation = [cfg.generation.gradation[1]]

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 __all__ = ["register"]
 
@@ -33,7 +34,14 @@ def _run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: must be >= 1")
-    lib = load_library(args.library or cfg.sh.library)
+    spec = args.library or cfg.sh.library
+    if spec.startswith("ct+"):
+        # "ct+X": the pipeline adds the CT stage's fitted blocks to library X; standalone
+        # generation has no CT stage, so it uses X alone
+        spec = spec[3:]
+        print(f"srmyade generate: sh.library is {cfg.sh.library!r}; without a CT stage using "
+              f"{spec!r} (pass --library for another)", file=sys.stderr)
+    lib = load_library(spec)
     gs = generate(cfg, lib, args.out, seed=args.seed, jobs=args.jobs)
     print(f"srmyade generate: {gs.n_blocks} blocks, {gs.n_fractures} fractures -> {args.out}/ "
           "(generated.npz, blocks.csv, fractures.csv, generation_summary.json, PNGs)")

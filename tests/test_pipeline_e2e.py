@@ -1,0 +1,64 @@
+"""The whole pipeline on a tiny config: every stage runs, a re-run skips all, a DST change re-runs
+only the runs and the report."""
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from srmyade.config import load_config
+from srmyade.pipeline import run_pipeline
+
+TINY = {
+    "base": "demo",
+    "name": "tiny",
+    "seed": 3,
+    "box": {"diameter_mm": 80.0, "height_mm": 60.0, "split_height_mm": 30.0},
+    "sh": {"degree": 8, "library": "builtin:vcctl"},
+    "generation": {"gradation": [{"d_min_mm": 16.0, "d_max_mm": 24.0, "vbp_pct": 12.0}],
+                   "grid_lmax": 12},
+    "fractures": {"block_size_range_mm": [20.0, 24.0]},
+    "soil": {"radius_mm": [3.0, 3.2]},
+    "sample": {"vbp_pct": 12.0},
+    "dst": {"normal_stresses_kpa": [100.0, 200.0], "variants": ["intact"], "shear_strain": 0.02,
+            "record_interval_mm": 0.2, "rotation_snapshots_mm": [], "threads": 1, "jobs": 2},
+}
+
+
+def _stages(out):
+    return json.loads((out / "pipeline.json").read_text())["stages"]
+
+
+@pytest.mark.yade
+@pytest.mark.slow
+def test_pipeline_end_to_end_and_skipping(tmp_path):
+    out = tmp_path / "out"
+    cfg = load_config(TINY)
+    quiet = lambda msg: None  # noqa: E731
+    run_pipeline(cfg, out, echo=quiet)
+    st = _stages(out)
+    runs = ["runs/intact_100kpa", "runs/intact_200kpa"]
+    assert all(st[k]["status"] == "run" for k in ["library", "generate", "sample", *runs, "report"])
+    for k in runs:
+        summ = json.loads((out / k / "summary.json").read_text())
+        assert summ["status"] == "ok", summ
+        ts = pd.read_csv(out / k / "timeseries.csv")
+        assert ts["shear_disp_mm"].max() == pytest.approx(0.02 * 80.0, rel=0.05)
+    strength = pd.read_csv(out / "report" / "strength.csv")
+    assert list(strength["variant"]) == ["intact"] and int(strength["n_tests"][0]) == 2
+    assert (out / "report" / "report.html").stat().st_size > 10_000
+
+    # same config again: nothing re-done
+    run_pipeline(cfg, out, echo=quiet)
+    st2 = _stages(out)
+    assert all(v["status"] == "skipped" for k, v in st2.items() if isinstance(v, dict)), st2
+
+    # a DST parameter changed: only the runs and the report re-run
+    cfg3 = load_config(dict(TINY, dst=dict(TINY["dst"], record_interval_mm=0.4)))
+    run_pipeline(cfg3, out, echo=quiet)
+    st3 = _stages(out)
+    assert [st3[k]["status"] for k in ("library", "generate", "sample")] == ["skipped"] * 3
+    assert all(st3[k]["status"] == "run" for k in [*runs, "report"])
+    ts = pd.read_csv(out / runs[0] / "timeseries.csv")
+    assert ts["shear_disp_mm"].diff().dropna().median() == pytest.approx(0.4, rel=0.1)
