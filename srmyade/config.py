@@ -70,6 +70,15 @@ class BoxConfig:
 
 
 @dataclass
+class PhantomConfig:
+    """The synthetic CT scan the demo segments when no scan is given (``srmyade.ct.make_phantom``)."""
+    seed: int = f(2, lo=0, doc="phantom seed (2: five blocks, three fractures, one pressed pair)")
+    n_blocks: int = f(5, lo=1, hi=200)
+    size_range_mm: list[float] = f([18.0, 32.0], doc="block sizes of the phantom")
+    fracture_min_block_mm: float = f(20.0, lo=0, doc="phantom blocks at least this big get fractures")
+
+
+@dataclass
 class CTConfig:
     scan: str | None = f(None, doc="path of a CT scan (TIFF stack, slice folder, .npy, raw+json); null: none")
     voxel_size_mm: list[float] | None = f(None, doc="voxel size Z Y X in mm when the scan has no metadata")
@@ -85,6 +94,7 @@ class CTConfig:
     local_threshold: bool = f(True, doc="refine each block at the half-way grey level of its edge (Otsu only)")
     mesh_presmooth_vox: float = f(0.5, lo=0, hi=3, doc="Gaussian sigma (voxels) on masks before marching cubes")
     roundness: bool = f(True, doc="compute roundness in blocks.csv (the costliest descriptor)")
+    phantom: PhantomConfig = field(default_factory=PhantomConfig)
     remove_container: bool = f(True, doc="remove the PVC pipe / container ring touching the volume border")
     foam_max_fraction: float = f(0.5, lo=0, hi=1, doc="grey level below threshold*this is foam/air")
     smooth_iterations: int = f(0, lo=0, hi=100, doc="Taubin smoothing iterations on meshes")
@@ -220,6 +230,9 @@ class SampleConfig:
     balance: bool = f(True, doc="YADE relaxation of the assembly")
     balance_max_iter: int = f(20000, lo=0)
     balance_unbalanced_force: float = f(0.05, lo=0, lo_open=True)
+    max_overlap: float = f(0.02, lo=0, hi=1, lo_open=True,
+                           doc="largest ball overlap left after balancing (x smaller radius)")
+    relax_max_iter: int = f(20000, lo=1, doc="step limit of one geometric overlap relaxation")
 
 
 @dataclass

@@ -232,7 +232,10 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
             echo("[ct] segmenting " + (str(scan) if scan else "the demo CT phantom"))
             if scan:
                 return ct.segment_to_dir(scan, ct_dir, cfg=cfg.ct)
-            vol, spacing, _truth = ct.make_phantom(seed=seed)
+            ph = cfg.ct.phantom
+            vol, spacing, _truth = ct.make_phantom(
+                seed=ph.seed, n_blocks=ph.n_blocks, size_range_mm=tuple(ph.size_range_mm),
+                fracture_min_block_mm=ph.fracture_min_block_mm)
             return ct.segment_to_dir((vol, spacing), ct_dir, cfg=cfg.ct)
 
         ct_hash, _ = ledger.stage("ct", {"ct": cfg.ct, "scan": src_hash, "seed": seed},

@@ -20,6 +20,8 @@ dst:
   normal_stresses_kpa: [100.0, 300.0]
   variants: [fractured, intact, unbreakable]
   record_interval_mm: 0.25
+  jobs: 2                   # two runs at a time, one thread each (better than one run at -j2)
+  threads: 1
   # demo budget (6 runs in minutes): 4 % shear strain (6 mm) instead of 10 %, I = 4e-3
   # instead of 1e-3 (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %)
   shear_strain: 0.04

@@ -22,6 +22,7 @@ ct:                         # Section 2.1.2, Fig. 3a
   local_threshold: true     # per-block half-way level (partial-volume unbiased), Otsu only
   mesh_presmooth_vox: 0.5   # Gaussian sigma before marching cubes (voxels)
   roundness: true
+  phantom: {seed: 2, n_blocks: 5, size_range_mm: [18.0, 32.0], fracture_min_block_mm: 20.0}  # demo CT phantom
   remove_container: true    # PVC pipes C1-C3
   foam_max_fraction: 0.5
   smooth_iterations: 0
@@ -99,6 +100,8 @@ sample:                     # Section 4.1
   balance: true
   balance_max_iter: 20000
   balance_unbalanced_force: 0.05
+  max_overlap: 0.02          # overlap / smaller radius allowed after balancing (soil-soil, soil-block, walls)
+  relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
 
 materials:                  # Tables 3 and 4
   soil: {density_kg_m3: 1850.0, damping: 0.2, young_mpa: 10.0, poisson: 0.5, friction: 0.5,
