@@ -1,10 +1,14 @@
-"""S-RM sample assembly: placement, soil threshold, files, variants, impossible targets."""
+"""S-RM sample assembly: placement, soil threshold on the relaxed porosity, overlaps, files,
+variants, impossible targets."""
 from __future__ import annotations
 
 import json
 
+import re
+
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from srmyade.config import load_config
 from srmyade.errors import InputError
@@ -53,9 +57,25 @@ def _blocks_for(cfg, d_lo, d_hi, seed=0, extra=1.03):
     return np.array(d)
 
 
+def _overlap_ratios(pos, r, own, kind):
+    """Overlap / smaller radius of every overlapping pair of one kind (independent of
+    srmyade.pack.relax)."""
+    t = cKDTree(pos)
+    p = t.query_pairs(2 * r.max(), output_type="ndarray")
+    a, b = p[:, 0], p[:, 1]
+    ov = r[a] + r[b] - np.linalg.norm(pos[a] - pos[b], axis=1)
+    sel = {"soil_soil": (own[a] < 0) & (own[b] < 0),
+           "soil_block": (own[a] < 0) != (own[b] < 0),
+           "block_block": (own[a] >= 0) & (own[b] >= 0) & (own[a] != own[b])}[kind]
+    m = sel & (ov > 0)
+    return ov[m] / np.minimum(r[a], r[b])[m]
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    cfg = _cfg(140, 100, 20.0, (4.8, 5.0), 0.42, 0.15)
+    # 140 x 100 mm box, soil r 4.8-5 mm (14 diameters across): the lowest porosity that relaxes
+    # overlap-free here is ~0.50 (measured), so the target is 0.52
+    cfg = _cfg(140, 100, 20.0, (4.8, 5.0), 0.52, 0.15)
     gs = _sphere_set(_blocks_for(cfg, 15, 20), n_frac_block=3)
     out = tmp_path_factory.mktemp("sample")
     build_sample(cfg, gs, out, seed=11, balance=False)
@@ -77,11 +97,34 @@ def test_placement_has_no_overlaps(built):
     gap = np.linalg.norm(pb[p[:, 0]] - pb[p[:, 1]], axis=1) - rb[p[:, 0]] - rb[p[:, 1]]
     assert gap.min() >= -1e-9  # no block-block overlap
     R, H = float(s["box_diameter"]) / 2, float(s["box_height"])
-    assert np.all(np.hypot(pos[:, 0], pos[:, 1]) + r <= R + 1e-9)  # no wall overlap
-    assert np.all(pos[:, 2] - r >= -1e-9) and np.all(pos[:, 2] + r <= H + 1e-9)
+    pb, rb = pos[blk], r[blk]  # no block-wall overlap (soil: test_sample_is_nearly_overlap_free)
+    assert np.all(np.hypot(pb[:, 0], pb[:, 1]) + rb <= R + 1e-9)
+    assert np.all(pb[:, 2] - rb >= -1e-9) and np.all(pb[:, 2] + rb <= H + 1e-9)
     v_box = np.pi * R ** 2 * H
     vbp = s["block_volume_mm3"].sum() * 1e-9 / v_box
     assert abs(vbp - cfg.sample.vbp_pct / 100) <= 0.01
+
+
+def test_sample_is_nearly_overlap_free(built):
+    cfg, _, out = built
+    s = load_sample(out)
+    meta = json.loads((out / "sample.json").read_text())
+    pos, r, own = s["ball_pos"], s["ball_radius"], s["ball_owner"]
+    tol = cfg.sample.max_overlap
+    assert tol == 0.02
+    for kind in ("soil_soil", "soil_block"):
+        ratio = _overlap_ratios(pos, r, own, kind)
+        assert len(ratio) == 0 or ratio.max() <= tol + 1e-9, kind
+        assert meta["max_overlap"][kind] == pytest.approx(ratio.max() if len(ratio) else 0.0)
+    assert len(_overlap_ratios(pos, r, own, "block_block")) == 0
+    soil = own < 0
+    R, H = float(s["box_diameter"]) / 2, float(s["box_height"])
+    wall = np.max(np.column_stack([np.hypot(pos[:, 0], pos[:, 1]) + r - R, r - pos[:, 2],
+                                   pos[:, 2] + r - H]), axis=1) / r
+    assert wall[soil].max() <= tol + 1e-9 and wall[~soil].max() <= 1e-9
+    # the fill really did overlap before: Eq. 20 kept balls up to the threshold
+    assert meta["soil_threshold_pct"] > 10
+    assert meta["relaxation"]["converged"] and meta["relaxation"]["tolerance"] == tol
 
 
 def test_json_counts_match_npz_and_porosity(built):
@@ -98,11 +141,19 @@ def test_json_counts_match_npz_and_porosity(built):
     keep = ~s["ball_in_void"]
     nominal = 1 - np.sum(4 / 3 * np.pi * s["ball_radius"][keep] ** 3) / v_box
     assert abs(nominal - cfg.soil.target_porosity) < 0.002  # after balancing (volumes conserved)
+    assert meta["porosity_balls"] == pytest.approx(nominal)
     assert meta["porosity"] == pytest.approx(union_porosity(s["ball_pos"][keep],
                                                             s["ball_radius"][keep], v_box))
+    assert abs(meta["porosity"] - cfg.soil.target_porosity) <= 0.01  # overlap-free: union ~ sum
+    runs = meta["relaxation_runs"]
+    assert runs[-1]["converged"] and runs[-1]["n_soil"] == meta["counts"]["n_soil_balls"]
     curve = meta["porosity_curve"]
     por = [row["porosity"] for row in curve]
     assert all(a >= b - 1e-12 for a, b in zip(por, por[1:]))  # more soil kept, lower porosity
+    # rows keeping no more soil than the relaxed set are overlap-free after balancing
+    for row in curve:
+        if row["n_soil"] <= meta["counts"]["n_soil_balls"]:
+            assert row["after_balancing_ok"] is True
     O = s["soil_overlap_degree"]
     assert O.max() * 100 <= meta["soil_threshold_pct"] + 1e-9
     assert (out / "sample.png").stat().st_size > 10000
@@ -146,15 +197,40 @@ def test_impossible_porosity_says_what_was_reached(tmp_path):
         build_sample(cfg, gs, tmp_path, seed=1, balance=False)
 
 
+def test_unrelaxable_porosity_names_the_lowest_reachable(tmp_path):
+    cfg = _cfg(80, 60, 10.0, (3.8, 4.0), 0.40, 0.2)
+    gs = _sphere_set(_blocks_for(cfg, 15, 20))
+    with pytest.raises(InputError, match=r"0.400 cannot be reached without overlaps") as e:
+        build_sample(cfg, gs, tmp_path / "a", seed=1, balance=False)
+    msg = str(e.value)
+    assert "soil.target_porosity" in msg
+    lowest = float(re.search(r"lowest porosity reached overlap-free is (0\.\d+)", msg).group(1))
+    advice = float(re.search(r"soil.target_porosity >= (0\.\d+)", msg).group(1))
+    assert 0.40 < lowest <= advice < lowest + 0.0051
+    curve = json.loads((tmp_path / "a" / "porosity_curve.json").read_text())
+    assert curve["porosity_lowest_reachable"] == pytest.approx(lowest, abs=5e-4)
+    assert any(not r["converged"] for r in curve["relaxation_runs"])
+    assert (tmp_path / "a" / "porosity_curve.png").is_file()
+    assert not (tmp_path / "a" / "sample.npz").exists()
+    # the advised target does build, overlap-free
+    cfg.soil.target_porosity = advice
+    s = load_sample(build_sample(cfg, gs, tmp_path / "b", seed=1, balance=False))
+    ratio = _overlap_ratios(s["ball_pos"], s["ball_radius"], s["ball_owner"], "soil_block")
+    assert ratio.max() <= cfg.sample.max_overlap + 1e-9
+
+
 @pytest.mark.yade
 def test_balancing_keeps_porosity(tmp_path):
-    cfg = _cfg(100, 60, 15.0, (3.8, 4.0), 0.44, 0.2)
+    cfg = _cfg(100, 60, 15.0, (3.8, 4.0), 0.50, 0.2)
     cfg.sample.balance_max_iter = 1500
     gs = _sphere_set(_blocks_for(cfg, 12, 16))
     build_sample(cfg, gs, tmp_path, seed=2, balance=True)
     meta = json.loads((tmp_path / "sample.json").read_text())
     assert meta["balanced"] and meta["balance"]["iterations"] > 0
+    assert meta["balance"]["max_overlap"] <= cfg.sample.max_overlap  # at rest, DST stiffness
+    assert meta["balance"]["young"] >= 110e6  # no softer than the DST's soil-block contacts
     assert abs(meta["porosity"] - cfg.soil.target_porosity) <= 0.01
+    assert max(meta["max_overlap"]["soil_soil"], meta["max_overlap"]["soil_block"]) <= 0.02
     assert meta["balance"]["n_escaped"] <= 0.002 * meta["counts"]["n_balls"]
     s = load_sample(tmp_path)
     # blocks moved rigidly: each block's balls keep their pairwise distances

@@ -1,15 +1,20 @@
 # -*- coding: utf-8 -*-
-"""YADE relaxation ("balancing") of an S-RM assembly: blocks as rigid clumps, soil balls free.
+"""YADE balancing of an S-RM assembly: blocks as rigid clumps, soil balls free.
 
 Run by ``srmyade build`` in a work directory holding this script, ``balance_spec.json`` and
 ``sample.npz``:  ``yade -n -j2 -x balance.py``.  Writes ``balanced.npz`` (``ball_pos`` of every
 ball after relaxation, same order as ``sample.npz``) and ``summary.json``. YADE side: stdlib,
 numpy and yade only.
 
-Scene: a closed cylinder (facet side wall, floor and lid walls), FrictMat everywhere (a soft
-linear contact for relaxation only: the test materials are applied by the DST script), no
-gravity, local damping. The run stops when the unbalanced force falls below the target or at
-the iteration limit. Progress lines: ``SRMYADE_PROGRESS <fraction> <message>``.
+Scene: a closed cylinder (facet side wall, floor and lid walls), FrictMat with ``young`` no
+softer than the stiffest DST contact (the front-end passes YADE's young for the largest E* of
+Tables 3-4), no gravity, local damping. The front-end has already relaxed the overlaps
+geometrically; this run checks that the sample rests under the test stiffness. It stops when the
+largest overlap (``penetrationDepth`` / smaller radius, over every interaction; the ball radius
+for walls and facets) is at most ``max_overlap`` AND either the unbalanced force is below the
+target (nan: no contacts) or no ball moved more than ``rest_displacement`` x the smallest radius
+over the last ``check_every`` steps; or at the iteration limit. Progress lines:
+``SRMYADE_PROGRESS <fraction> <message>``.
 """
 import json
 import math
@@ -36,6 +41,8 @@ friction = float(spec["friction"])
 damping = float(spec["damping"])
 max_iter = int(spec["max_iter"])
 target_unb = float(spec["unbalanced_force"])
+tol = float(spec.get("max_overlap", 0.02))
+wall_young = float(spec.get("wall_young", 10 * young))
 chunk = int(spec.get("check_every", 200))
 dt_safety = float(spec.get("timestep_safety", 0.5))
 segments = int(spec.get("wall_segments", 48))
@@ -50,7 +57,7 @@ soil_mat = O.materials.append(FrictMat(young=young, poisson=0.5, density=density
                                        frictionAngle=math.atan(friction), label="soil"))
 block_mat = O.materials.append(FrictMat(young=young, poisson=0.5, density=density_block,
                                         frictionAngle=math.atan(friction), label="block"))
-wall_mat = O.materials.append(FrictMat(young=10 * young, poisson=0.5, density=1000,
+wall_mat = O.materials.append(FrictMat(young=wall_young, poisson=0.5, density=1000,
                                        frictionAngle=0.0, label="wall"))
 
 ids = np.zeros(len(rad), int)
@@ -62,21 +69,6 @@ for k in np.unique(owner[owner >= 0]):
 soil = np.flatnonzero(owner < 0)
 for i in soil:
     ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=soil_mat))
-grow_start = float(spec.get("soil_growth_start", 0.7))
-grow_iter = int(spec.get("soil_growth_iter", 0.25 * max_iter))
-soil_ids = [int(ids[i]) for i in soil]
-soil_r = [float(rad[i]) for i in soil]
-
-
-def grow_soil():
-    """Soil radii grow from grow_start x to full size over grow_iter steps, so that the large
-    initial soil-block overlaps (Eq. 20, up to the threshold) are released gradually."""
-    f = min(1.0, grow_start + (1.0 - grow_start) * O.iter / float(max(grow_iter, 1)))
-    for b, r in zip(soil_ids, soil_r):
-        O.bodies[b].shape.radius = f * r
-
-
-grow_soil()
 
 R_facets = 0.5 * D / math.cos(math.pi / segments)  # facet mid-lines on the box radius
 O.bodies.append(geom.facetCylinder(center=(0, 0, 0.5 * H), radius=R_facets, height=H,
@@ -92,7 +84,6 @@ O.engines = [
                     [Ip2_FrictMat_FrictMat_FrictPhys()],
                     [Law2_ScGeom_FrictPhys_CundallStrack()]),
     NewtonIntegrator(damping=damping, gravity=(0, 0, 0)),
-    PyRunner(command="grow_soil()", iterPeriod=10, label="grower"),
 ]
 O.dt = dt_safety * utils.PWaveTimeStep()
 
@@ -107,23 +98,50 @@ def escaped():
     return n
 
 
+def max_overlap():
+    """Largest penetrationDepth / smaller radius over the real interactions (0 if none)."""
+    worst = 0.0
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        pd = it.geom.penetrationDepth
+        if pd <= 0:
+            continue
+        r = [getattr(O.bodies[b].shape, "radius", None) for b in (it.id1, it.id2)]
+        r = [x for x in r if x is not None]
+        if r:
+            worst = max(worst, pd / min(r))
+    return worst
+
+
+def positions():
+    return np.array([list(O.bodies[int(i)].state.pos) for i in ids]).reshape(-1, 3)
+
+
 # ---------------------------------------------------------------- run
 t0 = time.time()
-status, unb = "max_iter", float("nan")
-print("SRMYADE_PROGRESS 0.0 balancing %d balls" % len(rad))
+status, unb, moved = "max_iter", float("nan"), float("nan")
+rest_disp = float(spec.get("rest_displacement", 1e-3)) * float(rad.min())
+O.step()  # build the interactions of the start state
+ov0 = max_overlap()
+ov = ov0
+print("SRMYADE_PROGRESS 0.0 balancing %d balls, max overlap %.4f" % (len(rad), ov0))
 sys.stdout.flush()
-grow_soil()
+p_prev = positions()
 while O.iter < max_iter:
     O.run(min(chunk, max_iter - O.iter), True)
     unb = utils.unbalancedForce()
-    print("SRMYADE_PROGRESS %.4f iter %d unbalanced %.3g" % (O.iter / float(max_iter), O.iter, unb))
+    ov = max_overlap()
+    p_now = positions()
+    moved = float(np.max(np.linalg.norm(p_now - p_prev, axis=1))) if len(p_now) else 0.0
+    p_prev = p_now
+    print("SRMYADE_PROGRESS %.4f iter %d unbalanced %.3g max overlap %.4f max move %.3g m"
+          % (O.iter / float(max_iter), O.iter, unb, ov, moved))
     sys.stdout.flush()
-    if O.iter >= grow_iter:
-        grower.dead = True
-    if O.iter >= grow_iter and unb == unb and unb < target_unb:
-        status = "converged"
-        break
-    if unb != unb and O.iter > max(chunk, grow_iter):  # nan: no contact left at all
+    # at rest: overlaps within the tolerance and either the forces balance (the unbalanced
+    # force is nan with no contact) or nothing moves any more (a loose, unconfined packing
+    # whose few touching contacts keep the unbalanced-force ratio near 1)
+    if ov <= tol and (unb != unb or unb < target_unb or moved <= rest_disp):
         status = "converged"
         break
 
@@ -136,7 +154,9 @@ n_out = escaped()
 np.savez("balanced.npz", ball_pos=new_pos)
 with open("summary.json", "w") as fh:
     json.dump({"status": status, "iterations": int(O.iter), "unbalanced_force": unb,
-               "n_escaped": int(n_out), "dt": O.dt, "n_balls": int(len(rad)),
+               "max_overlap_start": ov0, "max_overlap": ov, "max_overlap_target": tol,
+               "max_move_last_check_m": moved, "rest_displacement_m": rest_disp,
+               "young": young, "n_escaped": int(n_out), "dt": O.dt, "n_balls": int(len(rad)),
                "wall_time_s": time.time() - t0}, fh, indent=2)
 print("SRMYADE_PROGRESS 1.0 %s after %d iterations" % (status, O.iter))
 sys.stdout.flush()

@@ -10,15 +10,17 @@ from pathlib import Path
 
 import numpy as np
 
-from srmyade.errors import InputError
+from srmyade.errors import InputError, SrmyadeError
 from srmyade.pack.block_balls import BlockBalls, block_balls
 from srmyade.pack.placement import balls_outside_cylinder, place_blocks
-from srmyade.pack.plots import plot_porosity_curve, plot_sample
+from srmyade.pack.plots import plot_sample
+from srmyade.pack.relax import overlap_stats
 from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
 from srmyade.pack.shapes import RadialShape
-from srmyade.pack.soil import (choose_threshold, overlap_degree, porosity_curve, soil_fill,
-                               union_porosity)
+from srmyade.pack.soil import overlap_degree, porosity_curve, soil_fill, union_porosity
 from srmyade.pack.template import template_packing
+from srmyade.pack.threshold import (PorosityUnreachable, curve_feasibility, plot_threshold_curve,
+                                    relaxed_threshold)
 from srmyade.progress import get_logger, progress
 from srmyade.provenance import provenance, write_json
 
@@ -107,7 +109,8 @@ def _box(cfg):
 
 
 def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
-    """Place the blocks, fill with soil, pick the deletion threshold; no balancing.
+    """Place the blocks, fill with soil, pick the deletion threshold on the porosity after the
+    geometric overlap relaxation (the soil positions returned are relaxed); no YADE balancing.
 
     Returns
     -------
@@ -120,11 +123,13 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     ------
     InputError
         When the target VBP or the target porosity cannot be reached (the message says what
-        was reached).
+        was reached). For the porosity it is a
+        :class:`~srmyade.pack.threshold.PorosityUnreachable` carrying ``curve`` (the rows of
+        the porosity curve) and ``runs`` (the relaxations tried).
     """
     Dbox, Hbox, split = _box(cfg)
     v_box = np.pi * 0.25 * Dbox ** 2 * Hbox
-    ss_place, ss_soil = _seedseq(seed).spawn(2)
+    ss_place, ss_soil, ss_relax = _seedseq(seed).spawn(3)
     target_vbp = cfg.sample.vbp_pct / 100.0
     pl = place_blocks([(m.pos, m.radius) for m in blocks.models], blocks.volume_m3,
                       diameter=Dbox, height=Hbox, target_vbp=target_vbp,
@@ -154,7 +159,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
             fb.append(new_k)
         off += m.n
     bpos, brad = np.vstack(P), np.concatenate(R)
-    bvoid = np.concatenate(void)
+    bvoid, bown = np.concatenate(void), np.concatenate(own)
     # ---- soil (Eq. 20 and the threshold of Fig. 13b)
     r_s = np.asarray(cfg.soil.radius_mm, float) * 1e-3
     v_blocks = float(np.sum(4.0 / 3.0 * np.pi * brad[~bvoid] ** 3))
@@ -166,8 +171,21 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     O = overlap_degree(spos, srad, bpos, brad)
     curve = porosity_curve(O, srad, spos, bpos, brad, v_blocks, v_box,
                            sorted(set(list(cfg.soil.overlap_thresholds_pct) + [0.0, 100.0])))
-    thr, keep, por = choose_threshold(O, srad, v_blocks, v_box, cfg.soil.target_porosity)
-    spos, srad, O = spos[keep], srad[keep], O[keep]
+    t_relax = time.time()
+    try:
+        ch = relaxed_threshold(O, spos, srad, bpos, brad, bown, block_volume_balls=v_blocks,
+                               box_volume=v_box, target_porosity=cfg.soil.target_porosity,
+                               diameter=Dbox, height=Hbox, block_centres=pl.pos,
+                               tol=cfg.sample.max_overlap, max_iter=cfg.sample.relax_max_iter,
+                               seed=ss_relax)
+    except PorosityUnreachable as e:
+        e.curve = curve_feasibility(curve, e.runs)
+        raise
+    keep = ch.keep
+    thr, por = ch.threshold, ch.porosity
+    por_union_before = union_porosity(np.vstack([bpos[~bvoid], spos[keep]]),
+                                      np.concatenate([brad[~bvoid], srad[keep]]), v_box)
+    spos, srad, O = ch.pos, srad[keep], O[keep]
     placed = pl.index
     arrays = {
         "format_version": np.int64(FORMAT_VERSION),
@@ -197,7 +215,14 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         "blocks_failed": pl.failed, "placement_tries_mean": float(np.mean(pl.tries)) if len(pl.tries) else 0.0,
         "soil_threshold_pct": 100 * thr, "soil_compaction": compaction, "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
         "porosity_target": cfg.soil.target_porosity, "porosity_after_deletion": por,
-        "porosity_curve": curve,
+        "porosity_before_balancing_union": por_union_before,
+        "porosity_curve": curve_feasibility(curve, ch.runs),
+        "relaxation": {"converged": bool(ch.relax.converged), "reason": ch.relax.reason,
+                       "iterations": int(ch.relax.iterations),
+                       "max_overlap": float(ch.relax.max_overlap),
+                       "tolerance": cfg.sample.max_overlap,
+                       "wall_time_s": time.time() - t_relax},
+        "relaxation_runs": ch.runs,
         "block_solid_fraction_mean": float(np.mean([blocks.models[k].stats["solid_fraction"]
                                                     for k in placed])),
         "block_coordination_intact_mean": float(np.mean([blocks.models[k].stats["coordination_intact"]
@@ -218,8 +243,16 @@ def _kabsch(a, b):
 
 
 def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
-    """Relax the assembly in YADE (``yade_scripts/balance.py``); return updated arrays and the
-    YADE summary. Blocks move as rigid clumps: their poses and fracture boxes follow."""
+    """Relax the assembly in YADE (``yade_scripts/balance.py``) with contacts as stiff as the
+    DST's; return updated arrays and the YADE summary.
+
+    Blocks move as rigid clumps: their poses and fracture boxes follow (Kabsch fit of each
+    block's balls). The run stops once the largest overlap (``penetrationDepth`` / smaller radius
+    over all interactions) is within ``sample.max_overlap`` and the unbalanced force below
+    ``sample.balance_unbalanced_force``, or at ``sample.balance_max_iter``. After the geometric
+    relaxation this is a check that the sample rests under the test stiffness.
+    """
+    from srmyade.run.materials import young_from_pfc
     from srmyade.run.yade_runner import run_yade
 
     work = Path(work_dir)
@@ -230,13 +263,15 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"], ball_radius=arrays["ball_radius"],
              ball_owner=arrays["ball_owner"])
     m = cfg.materials
+    e_star = max(m.soil.young_mpa, m.block.young_mpa, m.soil_block.young_mpa, m.clump.young_mpa)
     write_json(work / "balance_spec.json", {
         "box_diameter": float(arrays["box_diameter"]), "box_height": float(arrays["box_height"]),
-        "young": m.soil.young_mpa * 1e6, "density_soil": m.soil.density_kg_m3,
-        "density_block": m.block.density_kg_m3, "friction": 0.3, "damping": 0.5,
-        "max_iter": cfg.sample.balance_max_iter,
-        "unbalanced_force": cfg.sample.balance_unbalanced_force, "check_every": 200,
-        "timestep_safety": 0.5})
+        "young": young_from_pfc(e_star * 1e6), "wall_young": m.wall_young_mpa * 1e6,
+        "density_soil": m.soil.density_kg_m3, "density_block": m.block.density_kg_m3,
+        "friction": 0.3, "damping": 0.5, "max_iter": cfg.sample.balance_max_iter,
+        "unbalanced_force": cfg.sample.balance_unbalanced_force,
+        "max_overlap": cfg.sample.max_overlap, "check_every": 200, "timestep_safety": 0.5,
+        "wall_segments": 192, "rest_displacement": 1e-3})
     summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
                        timeout_s=cfg.dst.timeout_s)
     new = np.load(work / "balanced.npz")["ball_pos"]
@@ -258,6 +293,23 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     return out, summary
 
 
+def _overlaps_of(arrays) -> dict:
+    return overlap_stats(arrays["ball_pos"], arrays["ball_radius"], arrays["ball_owner"],
+                         diameter=float(arrays["box_diameter"]),
+                         height=float(arrays["box_height"]),
+                         floor_z=float(arrays["box_floor_z"]))
+
+
+def _overlap_violations(stats: dict, tol: float) -> list[str]:
+    """Pair types whose largest overlap breaks the limits (soil: ``tol``; blocks: 0.1 %)."""
+    bad = []
+    for kind, st in stats.items():
+        lim = tol if kind.startswith("soil") else 1e-3
+        if st["max"] > lim * (1 + 1e-6):
+            bad.append(f"{kind} {100 * st['max']:.2f} %")
+    return bad
+
+
 def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) -> Path:
     """Build the S-RM sample of ``cfg`` from a generated block set.
 
@@ -267,11 +319,13 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
     generated : GeneratedSet
     out_dir : path
         Receives ``sample.npz``, ``sample.json``, ``sample.png``, ``porosity_curve.png``
-        (and ``balance/`` with the YADE work directory when balancing).
+        (and ``balance/`` with the YADE work directory when balancing). When the target
+        porosity is unreachable only ``porosity_curve.json`` and ``porosity_curve.png``.
     seed : int, optional
         Default ``cfg.seed``.
     balance : bool
-        Run the YADE relaxation (also needs ``cfg.sample.balance``).
+        Run the YADE balancing check after the geometric relaxation (also needs
+        ``cfg.sample.balance``). The geometric relaxation always runs.
 
     Returns
     -------
@@ -283,6 +337,9 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
         Unreachable VBP or porosity (the message says what was reached).
     YadeError
         The balancing run failed.
+    SrmyadeError
+        The final sample still overlaps beyond ``sample.max_overlap`` (a bug: the relaxation
+        converged, so this should not happen).
 
     Notes
     -----
@@ -296,17 +353,60 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
     ss_blocks, ss_rest = np.random.SeedSequence(seed).spawn(2)
     blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks)
     t_blocks = time.time() - t0
-    arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
-    info["porosity_before_balancing_union"] = union_porosity(
-        arrays["ball_pos"][~arrays["ball_in_void"]], arrays["ball_radius"][~arrays["ball_in_void"]],
-        np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"]))
+    try:
+        arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
+    except PorosityUnreachable as e:
+        write_json(out / "porosity_curve.json",
+                   provenance(cfg, stage="build", seed=seed, error=str(e),
+                              porosity_target=cfg.soil.target_porosity,
+                              porosity_lowest_reachable=e.lowest,
+                              porosity_curve=getattr(e, "curve", []), relaxation_runs=e.runs))
+        plot_threshold_curve(out / "porosity_curve.png", getattr(e, "curve", []), e.runs,
+                             cfg.soil.target_porosity, paper_pct=cfg.soil.paper_threshold_pct,
+                             lowest=e.lowest, tol=cfg.sample.max_overlap)
+        raise
+    tol = cfg.sample.max_overlap
+    info["overlap_after_relaxation"] = _overlaps_of(arrays)
     bal_summary = None
     if balance and cfg.sample.balance:
-        arrays, bal_summary = balance_sample(arrays, cfg, out / "balance")
+        balanced, bal_summary = balance_sample(arrays, cfg, out / "balance")
+        st = _overlaps_of(balanced)
+        bad = _overlap_violations(st, tol)
+        bal_summary["overlap_after"] = st
+        bal_summary["check_passed"] = (bal_summary.get("status") == "converged"
+                                       and bal_summary.get("max_overlap", 1.0) <= tol)
+        bal_summary["positions_used"] = "geometric" if bad else "yade"
+        if bad:  # e.g. balls drifting into the sliver between the facet polygon and the circle
+            _log.info("YADE balancing: %s against the exact cylinder; keeping the geometrically "
+                      "relaxed positions", ", ".join(bad))
+        else:
+            arrays = balanced
+        if not bal_summary["check_passed"]:
+            _log.warning("YADE balancing did not come to rest within sample.balance_max_iter "
+                         "(status %s, max overlap %.4f)", bal_summary.get("status"),
+                         bal_summary.get("max_overlap", float("nan")))
+    final = _overlaps_of(arrays)
+    bad = _overlap_violations(final, tol)
+    if bad:
+        raise SrmyadeError(f"the sample overlaps beyond sample.max_overlap = {100 * tol:g} % "
+                           f"({', '.join(bad)}) after balancing; please report this")
+    info["overlap"] = final
+    info["max_overlap"] = {k: v["max"] for k, v in final.items()}
     keep = ~arrays["ball_in_void"]
     v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
     info["porosity"] = union_porosity(arrays["ball_pos"][keep], arrays["ball_radius"][keep], v_box)
-    info["balanced"] = bal_summary is not None
+    info["porosity_balls"] = float(1.0 - np.sum(4.0 / 3.0 * np.pi * arrays["ball_radius"][keep] ** 3)
+                                   / v_box)
+    soil = arrays["ball_owner"] < 0
+    info["porosity_blocks_solid"] = float(
+        1.0 - (np.sum(arrays["block_volume_mm3"]) * 1e-9
+               + np.sum(4.0 / 3.0 * np.pi * arrays["ball_radius"][soil] ** 3)) / v_box)
+    info["porosity_definition"] = (
+        "porosity = 1 - V(union of the fractured-set balls) / V_box after balancing (pairwise "
+        "lens volumes subtracted); porosity_balls = 1 - sum of their ball volumes / V_box (the "
+        "quantity matched to soil.target_porosity); porosity_blocks_solid = 1 - (block volumes + "
+        "soil ball volumes) / V_box")
+    info["balanced"] = bal_summary is not None and bool(bal_summary["check_passed"])
     info["balance"] = bal_summary
     out_box = balls_outside_cylinder(arrays["ball_pos"], arrays["ball_radius"],
                                      float(arrays["box_diameter"]), float(arrays["box_height"]),
@@ -334,8 +434,9 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
     plot_sample(out / "sample.png", arrays, cfg.generation.gradation,
                 title=f"{cfg.name}: {counts['n_blocks']} blocks, {counts['n_balls']} balls, "
                       f"porosity {info['porosity']:.3f}")
-    plot_porosity_curve(out / "porosity_curve.png", info["porosity_curve"],
-                        cfg.soil.target_porosity, info["soil_threshold_pct"],
-                        cfg.soil.paper_threshold_pct)
+    plot_threshold_curve(out / "porosity_curve.png", info["porosity_curve"],
+                         info["relaxation_runs"], cfg.soil.target_porosity,
+                         chosen_pct=info["soil_threshold_pct"],
+                         paper_pct=cfg.soil.paper_threshold_pct, tol=tol)
     _log.info("sample written to %s", out)
     return out / "sample.npz"

@@ -105,9 +105,10 @@ def porosity_curve(O, soil_r, soil_pos, block_pos, block_r, block_volume_balls, 
                    thresholds):
     """Porosity against the deletion threshold (Fig. 13b).
 
-    Returns a list of dicts ``threshold_pct``, ``n_soil``, ``porosity`` (after balancing:
-    ``1 - sum of ball volumes / V_box``, overlaps pushed apart) and ``porosity_union``
-    (before balancing: soil-block lens volumes subtracted).
+    Returns a list of dicts ``threshold_pct``, ``n_soil``, ``porosity`` (``1 - sum of ball
+    volumes / V_box``: the porosity after balancing where the kept set relaxes overlap-free, see
+    :func:`srmyade.pack.threshold.curve_feasibility`) and ``porosity_union`` (before balancing:
+    soil-block lens volumes subtracted).
     """
     v_s = 4.0 / 3.0 * np.pi * soil_r ** 3
     lens = np.zeros(len(soil_r))
@@ -127,10 +128,12 @@ def porosity_curve(O, soil_r, soil_pos, block_pos, block_r, block_volume_balls, 
 
 def choose_threshold(O, soil_r, block_volume_balls: float, box_volume: float,
                      target_porosity: float) -> tuple[float, np.ndarray, float]:
-    """The smallest deletion threshold at which the porosity after balancing reaches the target.
+    """The smallest deletion threshold at which the ball-volume porosity reaches the target.
 
     Soil balls are kept in increasing order of ``O_i`` until ``1 - V_balls / V_box`` falls to
-    ``target_porosity``; the threshold is the ``O_i`` of the last ball kept.
+    ``target_porosity``; the threshold is the ``O_i`` of the last ball kept. This is the
+    porosity after balancing only if the kept set relaxes overlap-free: the build checks that
+    with :func:`srmyade.pack.threshold.relaxed_threshold`, which starts from this choice.
 
     Returns
     -------

@@ -14,7 +14,12 @@ generation:
 fractures:
   frequency_per_mm3: 2.0e-4
 block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6}
-soil: {radius_mm: [3.8, 4.0]}
+# Porosity = 1 - (ball volume of blocks + soil) / box volume after the overlap relaxation (docs/pack.md).
+# The paper's 0.38 is out of reach here: the box is only 19 soil-ball diameters wide (a wall layer
+# of low density all round) and the blocks, at their ball solid fraction (0.55-0.65), take 25 % of
+# the box but hold only 14-16 % of it in balls, so 0.38 would need the soil at a solid fraction of
+# ~0.66 between them. Measured (seed 7): the lowest porosity relaxing to <= 2 % overlap is 0.462.
+soil: {radius_mm: [3.8, 4.0], target_porosity: 0.47}
 sample: {vbp_pct: 25.0, balance_max_iter: 4000}
 dst:
   normal_stresses_kpa: [100.0, 300.0]

@@ -1,0 +1,429 @@
+"""Geometric overlap relaxation of the soil balls among fixed block balls in the closed
+cylinder, and per-pair-type overlap statistics of a sample.
+
+This is the "balancing" of Section 4.2 done as a pure geometry problem: the soil balls move, the
+block balls stay where placement put them (blocks are rigid sets that placement already made
+overlap-free with each other and the walls), and the walls are the side of the cylinder, the floor
+``z = 0`` and the lid ``z = H``. The harmonic overlap energy is minimised with FIRE until the largest
+overlap is below a tolerance (a fraction of the smaller radius of the pair), or the search reports
+that it stalled (the soil does not fit).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from srmyade.progress import get_logger, progress
+
+__all__ = ["RelaxResult", "relax_soil", "overlap_stats", "PAIR_TYPES"]
+
+_log = get_logger("pack")
+PAIR_TYPES = ("soil_soil", "soil_block", "block_block", "soil_wall", "block_wall")
+
+
+@dataclass
+class RelaxResult:
+    """Result of :func:`relax_soil`.
+
+    Attributes
+    ----------
+    pos : ndarray (n, 3)
+        Soil ball centres after relaxation (metres).
+    max_overlap : float
+        Largest overlap / smaller radius over soil-soil, soil-block and soil-wall contacts.
+    converged : bool
+        ``max_overlap <= tol``.
+    iterations : int
+        FIRE steps taken.
+    reason : str
+        ``"converged"``, ``"stalled"`` (no progress for ``patience`` steps: the soil does not fit)
+        or ``"max_iter"``.
+    history : list of (iteration, max_overlap, energy)
+        Sampled every 100 steps (energy in units of the reference radius squared).
+    """
+
+    pos: np.ndarray
+    max_overlap: float
+    converged: bool
+    iterations: int
+    reason: str
+    history: list = field(default_factory=list)
+
+
+def _soil_pairs(x, r, cut_extra):
+    t = cKDTree(x)
+    p = t.query_pairs(2.0 * float(r.max()) + cut_extra, output_type="ndarray")
+    if len(p) == 0:
+        return np.zeros((0, 2), np.int64)
+    d = np.linalg.norm(x[p[:, 0]] - x[p[:, 1]], axis=1)
+    return p[d < r[p[:, 0]] + r[p[:, 1]] + cut_extra]
+
+
+def _block_pairs(x, r, tb, rb, cut_extra):
+    if tb is None:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    m = cKDTree(x).sparse_distance_matrix(tb, float(r.max() + rb.max()) + cut_extra,
+                                          output_type="ndarray")
+    i, j = m["i"].astype(np.int64), m["j"].astype(np.int64)
+    ok = m["v"] < r[i] + rb[j] + cut_extra
+    return i[ok], j[ok]
+
+
+def _forces(x, r, pairs, bi, bj, xb, rb, R, H, rng):
+    """Harmonic overlap forces (stiffness 1) on the soil balls, the largest overlap ratio and
+    the energy."""
+    n = len(x)
+    F = np.zeros((n, 3))
+    worst, energy = 0.0, 0.0
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        dv = x[i] - x[j]
+        d = np.linalg.norm(dv, axis=1)
+        ov = r[i] + r[j] - d
+        hit = ov > 0
+        if np.any(hit):
+            i, j, dv, d, ov = i[hit], j[hit], dv[hit], d[hit], ov[hit]
+            nrm = _unit(dv, d, rng)
+            f = nrm * ov[:, None]
+            for k in range(3):
+                F[:, k] += np.bincount(i, f[:, k], n) - np.bincount(j, f[:, k], n)
+            worst = max(worst, float(np.max(ov / np.minimum(r[i], r[j]))))
+            energy += 0.5 * float(ov @ ov)
+    if len(bi):
+        dv = x[bi] - xb[bj]
+        d = np.linalg.norm(dv, axis=1)
+        ov = r[bi] + rb[bj] - d
+        hit = ov > 0
+        if np.any(hit):
+            i, j, dv, d, ov = bi[hit], bj[hit], dv[hit], d[hit], ov[hit]
+            f = _unit(dv, d, rng) * ov[:, None]
+            for k in range(3):
+                F[:, k] += np.bincount(i, f[:, k], n)
+            worst = max(worst, float(np.max(ov / np.minimum(r[i], rb[j]))))
+            energy += 0.5 * float(ov @ ov)
+    rho = np.hypot(x[:, 0], x[:, 1])
+    for ov, direction in ((rho + r - R, None), (r - x[:, 2], 1.0), (x[:, 2] + r - H, -1.0)):
+        hit = ov > 0
+        if not np.any(hit):
+            continue
+        if direction is None:  # side wall: push towards the axis
+            u = -x[hit, :2] / np.maximum(rho[hit], 1e-12)[:, None]
+            F[hit, :2] += u * ov[hit, None]
+        else:
+            F[hit, 2] += direction * ov[hit]
+        worst = max(worst, float(np.max(ov[hit] / r[hit])))
+        energy += 0.5 * float(ov[hit] @ ov[hit])
+    return F, worst, energy
+
+
+def _unit(dv, d, rng):
+    out = np.empty_like(dv)
+    ok = d > 1e-12
+    out[ok] = dv[ok] / d[ok, None]
+    if not np.all(ok):  # coincident centres: any direction
+        u = rng.normal(size=(int(np.count_nonzero(~ok)), 3))
+        out[~ok] = u / np.linalg.norm(u, axis=1)[:, None]
+    return out
+
+
+def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height: float,
+               block_owner=None, block_centres=None, tol: float = 0.02, max_iter: int = 20000,
+               patience: int = 400, escape_rounds: int = 12, seed=None,
+               desc: str = "relaxing soil overlaps") -> RelaxResult:
+    """Push overlapping soil balls apart among fixed block balls inside the closed cylinder.
+
+    Parameters
+    ----------
+    soil_pos : ndarray (n, 3)
+        Soil centres (m); the floor is at ``z = 0``, the axis at ``x = y = 0``.
+    soil_r : ndarray (n,)
+        Soil radii (m), unchanged.
+    block_pos, block_r : ndarray (m, 3), (m,)
+        Block balls, fixed (every ball of the ``intact`` set, so both variants are covered).
+    diameter, height : float
+        Box size (m).
+    block_owner : ndarray (m,) int, optional
+        Block of each block ball (for the escape moves); default: one block.
+    block_centres : ndarray (K, 3), optional
+        Centre of each block (the SH origin: generated blocks are star-shaped about it);
+        default: the mean of its balls.
+    tol : float
+        Stop when every soil contact overlaps by at most ``tol`` x the smaller radius of the pair
+        (the ball radius for a wall).
+    max_iter : int
+        FIRE step limit over all rounds.
+    patience : int
+        A round ends ("stalled") when the largest overlap has not fallen by 10 % in this many
+        steps.
+    escape_rounds : int
+        After a stalled round, the soil balls still overlapping anything by more than ``tol``
+        (worst first, at most 2 % of the soil) move to the nearest spot clear of the blocks and
+        walls (preferably of the soil too): radially out of the block they are entangled with, or
+        along random directions, or anywhere in the box; then FIRE runs again. At most this many
+        rounds, and the relaxation gives up after 3 rounds without a 10 % gain.
+    seed : int, optional
+        Only used to pick directions for coincident centres.
+
+    Returns
+    -------
+    RelaxResult
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, non-positive radii or tolerance.
+
+    Notes
+    -----
+    Energy ``E = 1/2 sum(delta^2)`` over soil-soil, soil-block and soil-wall overlaps ``delta``
+    (unit stiffness, unit mass; lengths scaled by the smallest radius), minimised with FIRE
+    (Bitzek et al., Phys. Rev. Lett. 97, 170201, 2006; semi-implicit Euler, velocity reset on
+    ``F . v < 0``). Steps are capped at 0.1 of the smallest radius; neighbour lists (``cKDTree``,
+    soil-soil and soil-block pairs, skin 0.3 r_min) are rebuilt when a ball has moved half the
+    skin. The cost of a step is linear in the number of contacts.
+
+    A soil ball that Eq. 20 kept with a large overlap can sit behind the first layer of a block's
+    balls, where the ball forces balance (a local minimum of ``E`` inside the block); the escape
+    moves put such balls outside. If the soil volume exceeds what the space between the blocks
+    holds, ``E`` stalls at a positive value (a jammed packing) in every round: that is reported
+    (``converged`` False), not hidden.
+    """
+    x0 = np.asarray(soil_pos, float)
+    r = np.asarray(soil_r, float)
+    xb = np.asarray(block_pos, float).reshape(-1, 3)
+    rb = np.asarray(block_r, float).reshape(-1)
+    if x0.ndim != 2 or x0.shape[1] != 3 or len(r) != len(x0):
+        raise ValueError(f"soil_pos {x0.shape} and soil_r {r.shape}: need (n, 3) and (n,)")
+    if len(rb) != len(xb):
+        raise ValueError(f"block_pos {xb.shape} and block_r {rb.shape} differ in length")
+    if (len(r) and r.min() <= 0) or (len(rb) and rb.min() <= 0):
+        raise ValueError("radii must be positive")
+    if not tol > 0:
+        raise ValueError(f"tol = {tol}: must be > 0")
+    if len(x0) == 0:
+        return RelaxResult(x0.copy(), 0.0, True, 0, "converged")
+    own = np.zeros(len(rb), np.int64) if block_owner is None else np.asarray(block_owner, np.int64)
+    if len(own) != len(rb):
+        raise ValueError(f"block_owner has {len(own)} entries for {len(rb)} block balls")
+    rng = np.random.default_rng(seed)
+    s = float(min(r.min(), rb.min() if len(rb) else r.min()))  # length unit
+    x, r_, xb_, rb_ = x0 / s, r / s, xb / s, rb / s
+    R, H = 0.5 * diameter / s, height / s
+    tb = cKDTree(xb_) if len(xb_) else None
+    cen = np.zeros((0, 3))
+    if len(rb):
+        if block_centres is None:
+            K = int(own.max()) + 1
+            cnt = np.maximum(np.bincount(own, minlength=K), 1)
+            cen = np.column_stack([np.bincount(own, xb_[:, k], K) for k in range(3)]) / cnt[:, None]
+        else:
+            cen = np.asarray(block_centres, float).reshape(-1, 3) / s
+    geo = (r_, xb_, rb_, tb, R, H)
+    history: list = []
+    it_total, worst, reason = 0, np.inf, "max_iter"
+    with progress(total=max_iter, desc=desc, unit="step") as bar:
+        best_round, idle = np.inf, 0
+        for rnd in range(escape_rounds + 1):
+            x, worst, reason, n_it = _fire(x, geo, tol, max_iter - it_total, patience, rng,
+                                           history, it_total, bar)
+            it_total += n_it
+            _log.debug("relaxation round %d: %s after %d steps, max overlap %.4f", rnd, reason,
+                       n_it, worst)
+            if worst < 0.9 * best_round:
+                best_round, idle = worst, 0
+            else:
+                idle += 1
+            if reason != "stalled" or rnd == escape_rounds or idle >= 3:
+                break
+            if not _escape(x, geo, own, cen, tol, rng):
+                break  # nothing trapped in a block: the soil is jammed
+    return RelaxResult(x * s, float(worst), reason == "converged", int(it_total), reason, history)
+
+
+def _fire(x, geo, tol, budget, patience, rng, history, it0, bar):
+    """One FIRE minimisation round; returns (x, worst, reason, iterations)."""
+    r_, xb_, rb_, tb, R, H = geo
+    skin, step_cap = 0.3, 0.1
+    dt, dt_max, alpha, n_pos = 0.05, 0.3, 0.1, 0
+    v = np.zeros_like(x)
+    x_ref = x.copy()
+    pairs = _soil_pairs(x, r_, skin)
+    bi, bj = _block_pairs(x, r_, tb, rb_, skin)
+    best, best_it, reason, it = np.inf, 0, "max_iter", 0
+    worst, energy = np.inf, np.inf
+    for it in range(1, budget + 1):
+        F, worst, energy = _forces(x, r_, pairs, bi, bj, xb_, rb_, R, H, rng)
+        if (it0 + it) % 100 == 0:
+            history.append((it0 + it, worst, energy))
+            bar.update(100)
+        if worst <= tol:
+            reason = "converged"
+            break
+        if worst < 0.9 * best:
+            best, best_it = worst, it
+        elif it - best_it > patience:
+            reason = "stalled"
+            break
+        P = float(np.sum(F * v))
+        if P > 0:
+            fn, vn = np.linalg.norm(F), np.linalg.norm(v)
+            v = (1 - alpha) * v + alpha * vn * F / max(fn, 1e-300)
+            n_pos += 1
+            if n_pos > 5:
+                dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha
+        else:
+            x -= 0.5 * dt * v
+            v[:] = 0.0
+            dt, alpha, n_pos = 0.5 * dt, 0.1, 0
+        v += dt * F
+        dx = dt * v
+        big = np.linalg.norm(dx, axis=1)
+        cap = big > step_cap
+        if np.any(cap):
+            dx[cap] *= (step_cap / big[cap])[:, None]
+        x += dx
+        if np.max(np.linalg.norm(x - x_ref, axis=1)) > 0.5 * skin:
+            pairs = _soil_pairs(x, r_, skin)
+            bi, bj = _block_pairs(x, r_, tb, rb_, skin)
+            x_ref = x.copy()
+    history.append((it0 + it, worst, energy))
+    return x, worst, reason, it
+
+
+def _clearance(pts, tree, rad, skip=-1, k=8):
+    """Distance from each point to the nearest surface among the ``k`` nearest balls of
+    ``tree`` (inf if the tree is empty), ignoring ball ``skip``."""
+    out = np.full(len(pts), np.inf)
+    if tree is None or tree.n == 0 or len(pts) == 0:
+        return out
+    k = min(k, tree.n)
+    d, j = tree.query(pts, k=k)
+    d, j = d.reshape(len(pts), k), j.reshape(len(pts), k)
+    gap = d - rad[j]
+    gap[j == skip] = np.inf
+    return gap.min(axis=1)
+
+
+def _free_spot(p0, ri, geo, soil_tree, soil_r, self_index, directions, reach, rng):
+    """A new centre for a stuck ball of radius ``ri`` at ``p0``: the nearest candidate clear of
+    the blocks, the walls and the other soil balls; else the candidate clear of the blocks and
+    walls with the most room among the soil. Candidates: steps of ri/4 along ``directions`` up to
+    ``reach``, and 4000 random points in the box. None if no candidate clears the blocks."""
+    r_, xb_, rb_, tb, R, H = geo
+    t = np.arange(0.25, reach + 0.25, 0.25) * ri
+    near = (p0[None, None, :] + t[None, :, None] * directions[:, None, :]).reshape(-1, 3)
+    n = 4000
+    rr, ang = (R - ri) * np.sqrt(rng.uniform(size=n)), rng.uniform(0, 2 * np.pi, n)
+    far = np.column_stack([rr * np.cos(ang), rr * np.sin(ang), rng.uniform(ri, H - ri, n)])
+    pts = np.vstack([near, far])
+    wall = np.minimum.reduce([R - np.hypot(pts[:, 0], pts[:, 1]), pts[:, 2], H - pts[:, 2]])
+    pts = pts[wall >= ri]
+    pts = pts[_clearance(pts, tb, rb_) >= ri]
+    if not len(pts):
+        return None
+    dist = np.linalg.norm(pts - p0, axis=1)
+    cs = _clearance(pts, soil_tree, soil_r, self_index)
+    clear = cs >= ri
+    if np.any(clear):
+        return pts[np.flatnonzero(clear)[np.argmin(dist[clear])]]
+    return pts[int(np.argmax(cs - 1e-3 * dist))]
+
+
+def _escape(x, geo, own, cen, tol, rng) -> bool:
+    """Move every soil ball still overlapping anything by more than ``tol`` (worst first) to the
+    nearest spot clear of the blocks and walls, preferring spots clear of the soil too (in
+    place). Returns whether any ball moved."""
+    r_, xb_, rb_, tb, R, H = geo
+    n = len(x)
+    worst = np.max(np.column_stack([np.hypot(x[:, 0], x[:, 1]) + r_ - R, r_ - x[:, 2],
+                                    x[:, 2] + r_ - H]), axis=1) / r_
+    block_of = np.full(n, -1)
+    bi, bj = _block_pairs(x, r_, tb, rb_, 0.0)
+    if len(bi):
+        ov = (r_[bi] + rb_[bj] - np.linalg.norm(x[bi] - xb_[bj], axis=1)) / \
+            np.minimum(r_[bi], rb_[bj])
+        o = np.argsort(ov)  # the last write per ball is its deepest block contact
+        block_of[bi[o]] = own[bj[o]]
+        np.maximum.at(worst, bi, ov)
+    pairs = _soil_pairs(x, r_, 0.0)
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        ov = (r_[i] + r_[j] - np.linalg.norm(x[i] - x[j], axis=1)) / np.minimum(r_[i], r_[j])
+        np.maximum.at(worst, i, ov)
+        np.maximum.at(worst, j, ov)
+    stuck = np.flatnonzero(worst > tol)
+    if not len(stuck):
+        return False
+    # worst first, at most 2 % of the soil per round (a jammed packing is not fixed by moves)
+    stuck = stuck[np.argsort(-worst[stuck], kind="stable")][:max(20, int(0.02 * n))]
+    u = rng.normal(size=(48, 3))
+    dirs0 = u / np.linalg.norm(u, axis=1)[:, None]
+    soil_tree = cKDTree(x)  # positions of balls moved below are not updated: FIRE sorts it out
+    moved = False
+    for i in stuck:
+        k = int(block_of[i])
+        if k >= 0:  # out of the block it is most entangled with, radially first
+            radial = x[i] - cen[k]
+            reach = float(np.max(np.linalg.norm(xb_[own == k] - cen[k], axis=1))) + 2.0 * r_[i]
+        else:
+            radial, reach = -np.array([x[i, 0], x[i, 1], 0.0]), 4.0 * r_[i]
+        nr = np.linalg.norm(radial)
+        dirs = np.vstack([radial / nr, dirs0]) if nr > 1e-9 else dirs0
+        y = _free_spot(x[i], r_[i], geo, soil_tree, r_, int(i), dirs, reach, rng)
+        if y is not None:
+            x[i] = y
+            moved = True
+    return moved
+
+
+def _ratio_summary(ratio: np.ndarray) -> dict:
+    if len(ratio) == 0:
+        return {"n_overlapping": 0, "max": 0.0, "median": 0.0, "p90": 0.0, "p99": 0.0}
+    return {"n_overlapping": int(len(ratio)), "max": float(ratio.max()),
+            "median": float(np.median(ratio)), "p90": float(np.percentile(ratio, 90)),
+            "p99": float(np.percentile(ratio, 99))}
+
+
+def overlap_stats(pos, radius, owner, *, diameter: float, height: float,
+                  floor_z: float = 0.0) -> dict:
+    """Overlap / smaller radius per pair type, over the overlapping pairs only.
+
+    Parameters
+    ----------
+    pos, radius, owner : ndarray
+        Ball centres (m), radii (m) and owners (-1 soil, k >= 0 block k).
+    diameter, height, floor_z : float
+        The cylinder (axis at x = y = 0).
+
+    Returns
+    -------
+    dict
+        For each of :data:`PAIR_TYPES` a dict ``n_overlapping, max, median, p90, p99``
+        (ratios; 0 when nothing overlaps). ``block_block`` counts balls of *different* blocks
+        only (balls of one block overlap by design, <= 1 %); walls use the ball radius.
+    """
+    pos = np.asarray(pos, float)
+    r = np.asarray(radius, float)
+    own = np.asarray(owner)
+    if len(r) != len(pos) or len(own) != len(pos):
+        raise ValueError("pos, radius and owner must have the same length")
+    out = {}
+    p = cKDTree(pos).query_pairs(2.0 * float(r.max()), output_type="ndarray") if len(r) > 1 \
+        else np.zeros((0, 2), int)
+    d = np.linalg.norm(pos[p[:, 0]] - pos[p[:, 1]], axis=1)
+    ov = r[p[:, 0]] + r[p[:, 1]] - d
+    ratio = ov / np.minimum(r[p[:, 0]], r[p[:, 1]])
+    o0, o1 = own[p[:, 0]], own[p[:, 1]]
+    hit = ov > 0
+    kinds = {"soil_soil": (o0 < 0) & (o1 < 0), "soil_block": (o0 < 0) ^ (o1 < 0),
+             "block_block": (o0 >= 0) & (o1 >= 0) & (o0 != o1)}
+    for name, m in kinds.items():
+        out[name] = _ratio_summary(ratio[hit & m])
+    z = pos[:, 2] - floor_z
+    w = np.max(np.column_stack([np.hypot(pos[:, 0], pos[:, 1]) + r - 0.5 * diameter,
+                                r - z, z + r - height]), axis=1) / r
+    out["soil_wall"] = _ratio_summary(w[(w > 0) & (own < 0)])
+    out["block_wall"] = _ratio_summary(w[(w > 0) & (own >= 0)])
+    return out

@@ -1,0 +1,120 @@
+"""Geometric overlap relaxation (srmyade.pack.relax): conservation, walls, trapped balls,
+overfull boxes, and the per-pair-type overlap statistics."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.distance import cdist, pdist, squareform
+
+from srmyade.pack.relax import overlap_stats, relax_soil
+
+
+def _pair_ratio_max(x, r):
+    d = squareform(pdist(x))
+    ov = r[:, None] + r[None, :] - d
+    np.fill_diagonal(ov, -np.inf)
+    return float(np.max(ov / np.minimum(r[:, None], r[None, :])))
+
+
+def _wall_ratio_max(x, r, D, H):
+    w = np.max(np.column_stack([np.hypot(x[:, 0], x[:, 1]) + r - D / 2, r - x[:, 2],
+                                x[:, 2] + r - H]), axis=1)
+    return float(np.max(w / r))
+
+
+def test_pair_pushed_apart_conserves_centre_of_mass():
+    x = np.array([[0.0, 0.0, 5.0], [0.6, 0.2, 5.1]])
+    r = np.array([0.5, 0.4])
+    res = relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=20.0, height=10.0, tol=0.01)
+    assert res.converged and res.reason == "converged"
+    d = np.linalg.norm(res.pos[0] - res.pos[1])
+    assert d >= 0.9 - 0.01 * 0.4 - 1e-12  # overlap <= 1 % of the smaller radius
+    assert d < 0.9 + 0.1 * 0.4  # relaxes, does not fling them far apart
+    # equal and opposite pair forces, unit masses: the centre of mass does not move
+    assert np.allclose(res.pos.mean(0), x.mean(0), atol=1e-12)
+    # and they separate along the line of centres
+    u0 = (x[1] - x[0]) / np.linalg.norm(x[1] - x[0])
+    u1 = (res.pos[1] - res.pos[0]) / d
+    assert u0 @ u1 == pytest.approx(1.0, abs=1e-9)
+
+
+def test_balls_pushed_inside_the_cylinder():
+    D, H = 10.0, 4.0
+    x = np.array([[4.8, 0.0, 2.0], [0.0, -2.0, 0.3], [1.0, 1.0, 3.9]])
+    r = np.array([0.5, 0.5, 0.5])
+    res = relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=D, height=H, tol=0.02)
+    assert res.converged
+    assert _wall_ratio_max(res.pos, r, D, H) <= 0.02 + 1e-12
+    assert _wall_ratio_max(x, r, D, H) > 0.5  # they did poke out before
+
+
+def test_random_overlapping_soil_relaxes_below_tolerance():
+    rng = np.random.default_rng(3)
+    D, H, n = 20.0, 10.0, 400  # ball volume / box volume = 0.31
+    rr, ang = 9.5 * np.sqrt(rng.uniform(size=n)), rng.uniform(0, 2 * np.pi, n)
+    x = np.column_stack([rr * np.cos(ang), rr * np.sin(ang), rng.uniform(0.5, 9.5, n)])
+    r = rng.uniform(0.9, 1.0, n)
+    assert _pair_ratio_max(x, r) > 1.0
+    res = relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=D, height=H, tol=0.02,
+                     seed=1)
+    assert res.converged
+    assert _pair_ratio_max(res.pos, r) <= 0.02 + 1e-9
+    assert _wall_ratio_max(res.pos, r, D, H) <= 0.02 + 1e-9
+
+
+def test_overfull_box_is_reported_not_hidden():
+    rng = np.random.default_rng(0)
+    D, H, n = 6.0, 2.0, 40  # ball volume 168 > box volume 57: cannot fit
+    x = np.column_stack([rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(0.5, 1.5, n)])
+    res = relax_soil(x, np.ones(n), np.zeros((0, 3)), np.zeros(0), diameter=D, height=H,
+                     tol=0.02, max_iter=5000, seed=0)
+    assert not res.converged and res.reason in ("stalled", "max_iter")
+    assert res.max_overlap > 0.1
+    # the reported figure is the real largest overlap of the returned positions
+    worst = max(_pair_ratio_max(res.pos, np.ones(n)), _wall_ratio_max(res.pos, np.ones(n), D, H))
+    assert res.max_overlap == pytest.approx(worst, rel=1e-9)
+
+
+def test_ball_trapped_inside_a_block_escapes():
+    # a block: cubic lattice of balls r = 0.5, spacing 0.98 (touching), 7 x 7 x 7
+    g = (np.arange(7) - 3) * 0.98
+    xb = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T + [0.0, 0.0, 6.0]
+    rb = np.full(len(xb), 0.5)
+    soil = np.array([[0.49, 0.49, 6.49], [5.0, 0.0, 6.0]])  # one deep inside, one free
+    rs = np.array([0.5, 0.5])
+    res = relax_soil(soil, rs, xb, rb, diameter=14.0, height=12.0, tol=0.02, seed=2,
+                     block_owner=np.zeros(len(xb), int))
+    assert res.converged
+    ov = rs[:, None] + rb[None, :] - cdist(res.pos, xb)
+    assert np.max(ov / 0.5) <= 0.02 + 1e-9
+    # the trapped ball left the block's bounding cube; the free one did not move
+    assert np.max(np.abs(res.pos[0] - [0.0, 0.0, 6.0])) > 3 * 0.98
+    assert np.allclose(res.pos[1], soil[1])
+
+
+def test_overlap_stats_by_pair_type():
+    pos = np.array([[0.0, 0.0, 5.0], [1.9, 0.0, 5.0],       # soil-soil: 0.1 / 1
+                    [0.0, 3.0, 5.0], [1.4, 3.0, 5.0],       # soil (1) - block (0.5): 0.1 / 0.5
+                    [9.55, 0.0, 5.0],                       # block ball 0.05 out of the wall
+                    [-5.0, 0.0, 5.0], [-4.2, 0.0, 5.0]])    # two blocks: 0.2 / 0.5
+    r = np.array([1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 0.5])
+    own = np.array([-1, -1, -1, 0, 1, 2, 3])
+    st = overlap_stats(pos, r, own, diameter=20.0, height=10.0)
+    assert st["soil_soil"]["max"] == pytest.approx(0.1)
+    assert st["soil_soil"]["n_overlapping"] == 1
+    assert st["soil_block"]["max"] == pytest.approx(0.2)
+    assert st["block_wall"]["max"] == pytest.approx(0.1)
+    assert st["block_block"]["max"] == pytest.approx(0.4)
+    assert st["soil_wall"]["n_overlapping"] == 0 and st["soil_wall"]["max"] == 0.0
+    # balls of one block may overlap (bonded model): not counted
+    st2 = overlap_stats(pos, r, np.array([-1, -1, -1, 0, 1, 2, 2]), diameter=20.0, height=10.0)
+    assert st2["block_block"]["n_overlapping"] == 0
+
+
+def test_bad_input_is_rejected():
+    with pytest.raises(ValueError, match="radii must be positive"):
+        relax_soil(np.zeros((1, 3)), np.array([0.0]), np.zeros((0, 3)), np.zeros(0),
+                   diameter=1.0, height=1.0)
+    with pytest.raises(ValueError, match="tol"):
+        relax_soil(np.zeros((1, 3)), np.array([1.0]), np.zeros((0, 3)), np.zeros(0),
+                   diameter=1.0, height=1.0, tol=0.0)
