@@ -14,6 +14,8 @@ Public API, flat:
 - assembly: :func:`place_blocks`, :class:`Placement`, :func:`soil_fill`, :func:`overlap_degree`
   (Eq. 20), :func:`porosity_curve`, :func:`choose_threshold`, :func:`union_porosity`,
   :func:`lens_volume`
+- relaxation: :func:`relax_soil`, :func:`overlap_stats`, :func:`relaxed_threshold` (the Eq. 20
+  threshold on the relaxed porosity, Fig. 13b), :class:`PorosityUnreachable`
 """
 from srmyade.pack.template import Template, template_packing
 from srmyade.pack.shapes import (RadialShape, ellipsoid_radius, ellipsoid_shape, shape_volume,
@@ -26,6 +28,8 @@ from srmyade.pack.clumps import clump_mass_properties
 from srmyade.pack.placement import Placement, place_blocks
 from srmyade.pack.soil import (choose_threshold, lens_volume, overlap_degree, porosity_curve,
                                soil_fill, union_porosity)
+from srmyade.pack.relax import RelaxResult, overlap_stats, relax_soil
+from srmyade.pack.threshold import PorosityUnreachable, relaxed_threshold
 from srmyade.pack.sample_io import load_sample, save_sample
 from srmyade.pack.build import (BlockSet, assemble_sample, balance_sample, build_block_models,
                                 build_sample)
@@ -40,4 +44,5 @@ __all__ = [
     "template_packing", "Template",
     "place_blocks", "Placement", "soil_fill", "overlap_degree", "porosity_curve",
     "choose_threshold", "union_porosity", "lens_volume",
+    "relax_soil", "RelaxResult", "overlap_stats", "relaxed_threshold", "PorosityUnreachable",
 ]

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_sample", "plot_porosity_curve"]
+__all__ = ["plot_sample"]
 
 
 def plot_sample(path, arrays: dict, gradation: list, *, title: str = "") -> Path:
@@ -56,31 +56,6 @@ def plot_sample(path, arrays: dict, gradation: list, *, title: str = "") -> Path
     bx.legend()
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def plot_porosity_curve(path, rows: list, target: float, chosen_pct: float, paper_pct: float) -> Path:
-    """``porosity_curve.png``: porosity against the O_i deletion threshold (Fig. 13b)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = [r["threshold_pct"] for r in rows]
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    ax.plot(t, [r["porosity"] for r in rows], "o-", label="after balancing (ball volume)")
-    ax.plot(t, [r["porosity_union"] for r in rows], "s--", label="before balancing (union)")
-    ax.axhline(target, color="k", lw=1, ls=":", label=f"target {target:.2f}")
-    ax.axvline(chosen_pct, color="tab:red", lw=1, label=f"chosen threshold {chosen_pct:.1f} %")
-    ax.axvline(paper_pct, color="0.5", lw=1, ls="--", label=f"paper {paper_pct:g} %")
-    ax.set_xlabel("deletion threshold of O_i, Eq. 20 (%)")
-    ax.set_ylabel("sample porosity")
-    ax.set_title("porosity vs overlap threshold (cf. Fig. 13b)")
-    ax.legend(fontsize=8)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)

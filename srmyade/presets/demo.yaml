@@ -22,15 +22,14 @@ block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6}
 soil: {radius_mm: [3.8, 4.0], target_porosity: 0.47}
 sample: {vbp_pct: 25.0, balance_max_iter: 4000}
 dst:
-  normal_stresses_kpa: [100.0, 300.0]
+  normal_stresses_kpa: [100.0, 300.0, 500.0]
   variants: [fractured, intact, unbreakable]
   record_interval_mm: 0.25
   jobs: 2                   # two runs at a time, one thread each (better than one run at -j2)
   threads: 1
-  # demo budget (6 runs in minutes): 4 % shear strain (6 mm) instead of 10 %, I = 4e-3
-  # instead of 1e-3 (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %)
-  shear_strain: 0.04
+  # demo budget: the paper's 10 % shear strain (15 mm here) at I = 4e-3 instead of 1e-3
+  # (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %), ~1 min per run
   inertial_number: 4.0e-3
   consolidation_unbalanced: 0.05
   quasi_static_inertial_limit: 1.0e-2
-  rotation_snapshots_mm: [3.0, 6.0]
+  rotation_snapshots_mm: [5.0, 10.0, 15.0]

@@ -1,0 +1,248 @@
+"""Benchmark 2 of issue 12: block resolution r_max/D vs ball count, build time and the
+single-block UCS peak (Zhang et al. 2021, Fig. 15b-d).
+
+A 60 mm block (the first ``builtin:vcctl`` entry scaled so its intermediate extent is
+D = 60 mm, as in ``bench_pack.py``) is filled with bonded balls at several r_max/D
+(``srmyade.pack.block_balls``, paper preset ``block_balls`` otherwise), written as a one-block
+``sample.npz`` and crushed between two plates with ``srmyade.run.run_ucs`` (Table 3 block
+materials of the paper preset). The block rests on its flat side: its short principal axis is
+vertical (the loading axis). Optionally three random cuboid fractures (sizes and orientations
+from the paper's Eqs. 7-11 via ``srmyade.generate.fractures``) are cut into the same ball set,
+and the ``fractured`` variant is run too.
+
+Peak stress = peak force / (pi (D/2)^2), D = 60 mm (the sieve size), as a nominal UCS of the
+irregular block. The quasi-static check halves the plate rate at the coarsest resolution.
+
+Usage::
+
+    python benchmarks/bench_ucs_resolution.py [--k 10 15 20 30] [--rate 0.05] [--threads 1]
+        [--fractured] [--no-rate-check] [--out DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+D = 0.060  # block size (m)
+AREA_M2 = np.pi * (0.5 * D) ** 2  # nominal loaded area of the peak stress
+
+
+def block_shape():
+    """The 60 mm library block: ``(RadialShape, basis)``, ``basis`` columns = short, inter,
+    long principal axes (right-handed) in the shape frame."""
+    from srmyade.pack import RadialShape, sphere_directions
+    from srmyade.sh import load_library
+
+    lib = load_library("builtin:vcctl")
+    probe = RadialShape.from_sh(lib.coeffs[0], 1.0)
+    u = sphere_directions(2000)
+    th, ph = np.arccos(u[:, 2]), np.arctan2(u[:, 1], u[:, 0])
+    pts = u * probe.radius(th, ph)[:, None]
+    vt = np.linalg.svd(pts - pts.mean(0), full_matrices=False)[2]  # rows: long, inter, short
+    ext = np.ptp(pts @ vt.T, axis=0)
+    basis = vt[::-1].T.copy()  # columns: short, inter, long
+    if np.linalg.det(basis) < 0:
+        basis[:, 0] *= -1.0
+    return RadialShape.from_sh(lib.coeffs[0], D / ext[1]), basis, lib.names[0]
+
+
+def random_fractures(shape, basis, n: int, seed: int) -> list:
+    """``n`` cuboid fractures inside the block: sizes (Eqs. 7-9), orientations relative to the
+    block axes (Eqs. 10-11), uniform placement inside the surface (paper preset laws)."""
+    from srmyade.config import load_config
+    from srmyade.generate.fractures import (fracture_rotation, orientation_axes, place_fractures,
+                                            sample_fracture_sizes, sample_orientations)
+
+    fcfg = load_config("paper").fractures
+    rng = np.random.default_rng(seed)
+    sizes, _ = sample_fracture_sizes(n, fcfg, rng)
+    ang = sample_orientations(n, fcfg, rng)
+    rot = basis @ fracture_rotation(orientation_axes(ang[:, 0], ang[:, 1]),
+                                    rng.uniform(0.0, 2.0 * np.pi, n))
+    half = 0.5e-3 * sizes
+    b = shape.r_max * 1.02
+    centres, _ = place_fractures(half, rot, shape.contains, (-np.full(3, b), np.full(3, b)), rng)
+    return [(centres[i], half[i], rot[i]) for i in range(n)]
+
+
+def build_block(shape, k: int, fractures, *, seed: int = 1):
+    """Ball model at r_max = D/k (paper preset radii ratio, porosity, bond gap); build time (s)."""
+    from srmyade.config import load_config
+    from srmyade.pack import block_balls, shape_volume, template_packing
+
+    bb = load_config("paper").block_balls
+    b = shape.r_max * 1.02
+    lo, hi = -np.full(3, b), np.full(3, b)
+    vol = shape_volume(shape.contains, lo, hi, n=128)
+    template_packing(float(bb.rmin_over_rmax))  # cached; not part of the build time
+    t0 = time.perf_counter()
+    m = block_balls(shape.contains, lo, hi, r_max=D / k, r_min=bb.rmin_over_rmax * D / k,
+                    porosity=bb.porosity, fractures=fractures, seed=seed, volume=vol,
+                    surface_tol=0.01 * D, max_overlap=bb.max_overlap_over_r,
+                    bond_gap_over_r=bb.bond_gap_over_r)
+    return m, time.perf_counter() - t0
+
+
+def write_one_block_sample(out_dir: Path, m, basis) -> Path:
+    """A ``sample.npz`` (pack layout, SI) holding only this block, short axis vertical."""
+    pos = m.pos @ basis  # coordinates along (short, inter, long) -> the short axis is z
+    pos = pos[:, [1, 2, 0]]  # x = inter, y = long, z = short (right-handed cyclic permutation)
+    pos[:, 2] -= np.min(pos[:, 2] - m.radius)
+    ext = float(np.max(np.abs(pos[:, :2])) + m.radius.max())
+    height = float(np.max(pos[:, 2] + m.radius))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "sample.npz"
+    np.savez(path, format_version=np.int64(1), ball_pos=pos, ball_radius=m.radius,
+             ball_owner=np.zeros(m.n, np.int64), bonds=np.asarray(m.bonds, np.int64).reshape(-1, 2),
+             bonds_intact=np.asarray(m.bonds_intact, np.int64).reshape(-1, 2),
+             ball_in_void=np.asarray(m.in_void, bool), block_size_mm=np.array([1e3 * D]),
+             box_diameter=np.float64(2.2 * ext), box_height=np.float64(1.1 * height),
+             box_split_z=np.float64(0.55 * height), box_floor_z=np.float64(0.0))
+    return out_dir
+
+
+def first_peak(fd, drop: float = 0.5) -> tuple[int, bool]:
+    """Row of the UCS peak in ``force_displacement.csv``; True when the post-peak drop was seen.
+
+    The peak is the largest force before the force first falls below ``(1 - drop)`` of its
+    running maximum *after the first bond has broken* (the stop rule of ``run_ucs.py``, armed
+    only once the block cracks, so the seating transient of the free block -- a few newtons
+    while it settles between the plates, no bond broken -- cannot end the test).
+    """
+    f = fd["axial_force_kn"].to_numpy()
+    cracked = (fd["cracks_tensile"] + fd["cracks_shear"]).to_numpy() > 0
+    run_max = np.maximum.accumulate(f)
+    below = np.flatnonzero(cracked & (f < (1.0 - drop) * run_max))
+    end = int(below[0]) if len(below) else len(f)
+    return int(np.argmax(f[:end])), bool(len(below))
+
+
+def ucs(sample_dir: Path, out_dir: Path, *, variant: str, rate: float, threads: int,
+        max_strain: float) -> dict:
+    """Run the single-block test to ``max_strain`` (the script's own post-peak stop disabled,
+    see :func:`first_peak`); summary plus the peak, strain at peak, cracks at peak, wall time."""
+    import pandas as pd
+
+    from srmyade.config import load_config
+    from srmyade.errors import DivergenceError
+    from srmyade.run import run_ucs
+    from srmyade.run.yade_runner import run_yade
+
+    rd, _ = run_ucs(sample_dir, out_dir, cfg=load_config("paper"), variant=variant, rate_m_s=rate,
+                    max_strain=max_strain, threads=threads, run=False)
+    spec = json.loads((rd / "spec.json").read_text())
+    spec["numerics"]["post_peak_drop"] = 1.0  # never stop on a drop; first_peak() finds the peak
+    (rd / "spec.json").write_text(json.dumps(spec, indent=1))
+    t0 = time.time()
+    try:
+        s = run_yade(rd, "run_ucs.py", threads=threads, show_progress=False)
+        note = ""
+    except DivergenceError as e:  # a crushed fragment flew off the frictionless plates
+        s = json.loads((rd / "summary.json").read_text())
+        note = s.get("reason", str(e).splitlines()[0])
+    s["wall_s"] = time.time() - t0
+    fd = pd.read_csv(rd / "force_displacement.csv")
+    s["axial_strain_end"] = float(fd.axial_strain.iloc[-1])
+    i, dropped = first_peak(fd)
+    s.update(peak_force_kn=float(fd.axial_force_kn[i]), axial_disp_at_peak_mm=float(fd.axial_disp_mm[i]),
+             strain_at_peak=float(fd.axial_strain[i]), cracks_tensile=int(fd.cracks_tensile[i]),
+             cracks_shear=int(fd.cracks_shear[i]), post_peak_drop_seen=dropped, note=note,
+             stress_mpa=float(fd.axial_force_kn[i]) * 1e3 / AREA_M2 / 1e6)
+    return s
+
+
+COLS = ["r_max/D", "variant", "balls", "bonds", "build s", "solid frac", "peak kN", "peak MPa",
+        "strain at peak", "cracks t/s at peak", "steps", "run s", "vs finer %"]
+
+
+def print_table(rows: list[dict]) -> None:
+    print("| " + " | ".join(COLS) + " |")
+    print("|" + "---|" * len(COLS))
+    for r in rows:
+        d = r.get("vs_finer")
+        cells = [f"1/{r['k']}", r["variant"], str(r["balls"]), str(r["bonds"]), f"{r['build_s']:.1f}",
+                 f"{r['solid_fraction']:.3f}", f"{r['peak_force_kn']:.3f}", f"{r['stress_mpa']:.3f}",
+                 f"{r['strain_at_peak']:.4f}", f"{r['cracks_tensile']}/{r['cracks_shear']}",
+                 str(r["steps"]), f"{r['wall_s']:.0f}", "—" if d is None else f"{d:+.1f}"]
+        print("| " + " | ".join(cells) + " |", flush=True)
+
+
+def main(argv=None) -> list[dict]:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--k", type=int, nargs="+", default=[10, 15, 20],
+                    help="resolutions: r_max = D/k (default 10 15 20)")
+    ap.add_argument("--rate", type=float, default=0.05, help="top-plate speed, m/s")
+    ap.add_argument("--max-strain", type=float, default=0.3,
+                    help="axial strain at which each test stops (the peak must come before it)")
+    ap.add_argument("--threads", type=int, default=1, help="YADE -j")
+    ap.add_argument("--fractured", action="store_true",
+                    help="also cut 3 random fractures and run the fractured variant")
+    ap.add_argument("--no-rate-check", action="store_true", help="skip the half-rate run")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", default=None, help="keep the run directories here")
+    a = ap.parse_args(argv)
+    base = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="bench_ucs_"))
+    shape, basis, name = block_shape()
+    fr = random_fractures(shape, basis, 3, a.seed) if a.fractured else None
+    variants = ["intact"] + (["fractured"] if a.fractured else [])
+    print(f"60 mm block ({name}), short axis vertical, rate {a.rate} m/s, -j{a.threads}, "
+          f"area pi (D/2)^2 = {AREA_M2 * 1e6:.0f} mm^2; runs in {base}", flush=True)
+    if fr:
+        print("fractures (mm, l_fa x l_fb x l_fc): "
+              + ", ".join(" x ".join(f"{2e3 * h:.1f}" for h in f[1]) for f in fr), flush=True)
+    ks = sorted(set(a.k))
+    rows: list[dict] = []
+    rate_check = None
+    for k in ks:
+        m, t_build = build_block(shape, k, fr, seed=a.seed)
+        sd = write_one_block_sample(base / f"k{k}" / "sample", m, basis)
+        for v in variants:
+            s = ucs(sd, base / f"k{k}" / f"ucs_{v}", variant=v, rate=a.rate, threads=a.threads,
+                    max_strain=a.max_strain)
+            bonds = len(m.bonds_intact) if v == "intact" else len(m.bonds)
+            balls = m.n if v == "intact" else int(np.sum(~m.in_void))
+            sf = m.stats["solid_fraction"] if v == "intact" else m.stats.get(
+                "solid_fraction_fractured", float("nan"))
+            rows.append(dict(s, k=k, variant=v, balls=balls, bonds=bonds, build_s=t_build,
+                             solid_fraction=sf))
+            print(f"  1/{k} {v}: {balls} balls, peak {s['peak_force_kn']:.3f} kN, "
+                  f"{s['wall_s']:.0f} s", flush=True)
+        if k == ks[0] and not a.no_rate_check:
+            s2 = ucs(sd, base / f"k{k}" / "ucs_intact_half_rate", variant="intact", rate=0.5 * a.rate,
+                     threads=a.threads, max_strain=a.max_strain)
+            p1 = rows[-len(variants)]["peak_force_kn"]
+            rate_check = {"k": k, "rate": a.rate, "peak_kn": p1, "half_rate_peak_kn": s2["peak_force_kn"],
+                          "change_pct": 100 * (p1 - s2["peak_force_kn"]) / s2["peak_force_kn"],
+                          "half_rate_wall_s": s2["wall_s"], "half_rate_steps": s2["steps"]}
+            print(f"  rate check 1/{k}: {a.rate} m/s -> {p1:.3f} kN, {0.5 * a.rate} m/s -> "
+                  f"{s2['peak_force_kn']:.3f} kN ({rate_check['change_pct']:+.2f} %)", flush=True)
+    for r in rows:
+        finer = [q for q in rows if q["variant"] == r["variant"] and q["k"] > r["k"]]
+        if finer:
+            q = min(finer, key=lambda q: q["k"])
+            r["vs_finer"] = 100 * (r["peak_force_kn"] - q["peak_force_kn"]) / q["peak_force_kn"]
+    print()
+    print_table(rows)
+    for r in rows:
+        if r["note"] or not r["post_peak_drop_seen"]:
+            print(f"note 1/{r['k']} {r['variant']}: "
+                  + ("no 50 % post-peak drop before max strain (peak = largest force); "
+                     if not r["post_peak_drop_seen"] else "")
+                  + (f"stopped at {r['axial_strain_end']:.3f} strain: {r['note']}" if r["note"] else ""))
+    if rate_check:
+        print(f"\nquasi-static check at r_max/D = 1/{rate_check['k']}: peak at {rate_check['rate']} m/s "
+              f"is {rate_check['change_pct']:+.2f} % of the peak at half that rate "
+              f"({rate_check['half_rate_peak_kn']:.3f} kN, {rate_check['half_rate_steps']} steps, "
+              f"{rate_check['half_rate_wall_s']:.0f} s)")
+    (base / "results.json").write_text(json.dumps({"rows": rows, "rate_check": rate_check},
+                                                  indent=1, default=float))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
