@@ -182,10 +182,16 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--threads", type=int, default=1, help="YADE -j")
     ap.add_argument("--fractured", action="store_true",
                     help="also cut 3 random fractures and run the fractured variant")
+    ap.add_argument("--fractured-k", type=int, nargs="+", default=None,
+                    help="resolutions that also run the fractured variant (default: all of --k)")
+    ap.add_argument("--scatter-k", type=int, nargs="*", default=[],
+                    help="resolutions at which --scatter-n more ball-model seeds run (intact)")
+    ap.add_argument("--scatter-n", type=int, default=2)
     ap.add_argument("--no-rate-check", action="store_true", help="skip the half-rate run")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=None, help="keep the run directories here")
     a = ap.parse_args(argv)
+    t_start = time.time()
     base = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="bench_ucs_"))
     shape, basis, name = block_shape()
     fr = random_fractures(shape, basis, 3, a.seed) if a.fractured else None
@@ -202,6 +208,8 @@ def main(argv=None) -> list[dict]:
         m, t_build = build_block(shape, k, fr, seed=a.seed)
         sd = write_one_block_sample(base / f"k{k}" / "sample", m, basis)
         for v in variants:
+            if v == "fractured" and a.fractured_k is not None and k not in a.fractured_k:
+                continue
             s = ucs(sd, base / f"k{k}" / f"ucs_{v}", variant=v, rate=a.rate, threads=a.threads,
                     max_strain=a.max_strain)
             bonds = len(m.bonds_intact) if v == "intact" else len(m.bonds)
@@ -221,6 +229,18 @@ def main(argv=None) -> list[dict]:
                           "half_rate_wall_s": s2["wall_s"], "half_rate_steps": s2["steps"]}
             print(f"  rate check 1/{k}: {a.rate} m/s -> {p1:.3f} kN, {0.5 * a.rate} m/s -> "
                   f"{s2['peak_force_kn']:.3f} kN ({rate_check['change_pct']:+.2f} %)", flush=True)
+    scatter = {}
+    for k in a.scatter_k:
+        peaks = [r["peak_force_kn"] for r in rows if r["k"] == k and r["variant"] == "intact"]
+        for j in range(1, a.scatter_n + 1):
+            m, _ = build_block(shape, k, fr, seed=a.seed + j)
+            sd = write_one_block_sample(base / f"k{k}_seed{a.seed + j}" / "sample", m, basis)
+            s = ucs(sd, base / f"k{k}_seed{a.seed + j}" / "ucs_intact", variant="intact",
+                    rate=a.rate, threads=a.threads, max_strain=a.max_strain)
+            peaks.append(s["peak_force_kn"])
+            print(f"  1/{k} intact seed {a.seed + j}: {m.n} balls, peak {s['peak_force_kn']:.3f} kN, "
+                  f"strain {s['strain_at_peak']:.3f}, {s['wall_s']:.0f} s", flush=True)
+        scatter[k] = peaks
     for r in rows:
         finer = [q for q in rows if q["variant"] == r["variant"] and q["k"] > r["k"]]
         if finer:
@@ -234,12 +254,20 @@ def main(argv=None) -> list[dict]:
                   + ("no 50 % post-peak drop before max strain (peak = largest force); "
                      if not r["post_peak_drop_seen"] else "")
                   + (f"stopped at {r['axial_strain_end']:.3f} strain: {r['note']}" if r["note"] else ""))
+    for k, p in scatter.items():
+        p = np.asarray(p)
+        print(f"ball-model seed scatter at 1/{k} (intact, seeds {a.seed}..{a.seed + len(p) - 1}): "
+              f"peaks {', '.join(f'{x:.3f}' for x in p)} kN, mean {p.mean():.3f} kN "
+              f"({p.mean() * 1e3 / AREA_M2 / 1e6:.3f} MPa), sd {p.std(ddof=1):.3f} kN "
+              f"(CV {100 * p.std(ddof=1) / p.mean():.0f} %)")
     if rate_check:
         print(f"\nquasi-static check at r_max/D = 1/{rate_check['k']}: peak at {rate_check['rate']} m/s "
               f"is {rate_check['change_pct']:+.2f} % of the peak at half that rate "
               f"({rate_check['half_rate_peak_kn']:.3f} kN, {rate_check['half_rate_steps']} steps, "
               f"{rate_check['half_rate_wall_s']:.0f} s)")
-    (base / "results.json").write_text(json.dumps({"rows": rows, "rate_check": rate_check},
+    print(f"total wall time {time.time() - t_start:.0f} s")
+    (base / "results.json").write_text(json.dumps({"rows": rows, "rate_check": rate_check,
+                                                   "scatter_kn": scatter},
                                                   indent=1, default=float))
     return rows
 

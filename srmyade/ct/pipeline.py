@@ -12,6 +12,7 @@ import numpy as np
 
 from srmyade.ct.fractures import block_voids
 from srmyade.ct.io import check_spacing, read_scan, write_labels
+from srmyade.morphology import BLOCKS_CSV_COLUMNS, FRACTURES_CSV_COLUMNS
 from srmyade.ct.mesh import mask_to_mesh
 from srmyade.ct.segment import segment_blocks
 from srmyade.errors import InputError, SrmyadeError
@@ -22,13 +23,11 @@ __all__ = ["segment_to_dir", "BLOCK_COLUMNS", "FRACTURE_COLUMNS"]
 
 _LOG = get_logger("ct")
 
-BLOCK_COLUMNS = ["block_id", "D_mm", "la_mm", "lb_mm", "lc_mm", "EI", "FI", "form", "volume_mm3",
-                 "surface_mm2", "sphericity", "roundness", "n_fractures", "r_ins_mm", "centroid_x_mm",
-                 "centroid_y_mm", "centroid_z_mm", "n_voxels", "voxel_volume_mm3", "threshold_local",
-                 "split_from", "mesh_faces", "watertight", "mesh_file"]
-FRACTURE_COLUMNS = ["block_id", "fracture_id", "lfa_mm", "lfb_mm", "lfc_mm", "theta_deg", "gamma_deg",
-                    "volume_mm3", "centroid_x_mm", "centroid_y_mm", "centroid_z_mm", "n_voxels",
-                    "watertight", "mesh_file"]
+BLOCK_COLUMNS = BLOCKS_CSV_COLUMNS + [
+    "r_ins_mm", "centroid_x_mm", "centroid_y_mm", "centroid_z_mm", "n_voxels", "voxel_volume_mm3",
+    "threshold_local", "split_from", "mesh_faces", "watertight", "mesh_file"]
+FRACTURE_COLUMNS = FRACTURES_CSV_COLUMNS + [
+    "centroid_x_mm", "centroid_y_mm", "centroid_z_mm", "n_voxels", "watertight", "mesh_file"]
 
 
 def _load(scan: Any, voxel_size_mm, default_spacing) -> tuple[np.ndarray, tuple, str]:

@@ -37,11 +37,11 @@ __all__ = ["GeneratedSet", "save_generated", "load_generated", "write_blocks_csv
            "write_fractures_csv", "fracture_table", "FORMAT_VERSION",
            "BLOCK_COLUMNS", "FRACTURE_COLUMNS"]
 
+from srmyade.morphology import BLOCKS_CSV_COLUMNS, FRACTURES_CSV_COLUMNS
+
 FORMAT_VERSION = 1
-BLOCK_COLUMNS = ["block_id", "D_mm", "la_mm", "lb_mm", "lc_mm", "EI", "FI", "form", "volume_mm3",
-                 "surface_mm2", "sphericity", "roundness", "n_fractures"]
-FRACTURE_COLUMNS = ["block_id", "fracture_id", "lfa_mm", "lfb_mm", "lfc_mm", "theta_deg",
-                    "gamma_deg", "volume_mm3"]
+BLOCK_COLUMNS = BLOCKS_CSV_COLUMNS
+FRACTURE_COLUMNS = FRACTURES_CSV_COLUMNS
 _REQUIRED = ("format_version", "block_coeffs", "block_scale", "block_D_mm", "block_volume_mm3",
              "block_class", "frac_block", "frac_center", "frac_half_extents", "frac_rotation",
              "frac_theta_deg", "frac_gamma_deg", "degree", "config_json")

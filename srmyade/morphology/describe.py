@@ -14,6 +14,12 @@ from srmyade.morphology.sphericity import sphericity
 
 __all__ = ["describe_mesh", "DESCRIPTOR_COLUMNS"]
 
+# the contract columns of blocks.csv / fractures.csv (ARCHITECTURE.md), shared by every writer
+BLOCKS_CSV_COLUMNS = ["block_id", "D_mm", "la_mm", "lb_mm", "lc_mm", "EI", "FI", "form", "volume_mm3",
+                      "surface_mm2", "sphericity", "roundness", "n_fractures"]
+FRACTURES_CSV_COLUMNS = ["block_id", "fracture_id", "lfa_mm", "lfb_mm", "lfc_mm", "theta_deg",
+                         "gamma_deg", "volume_mm3"]
+
 DESCRIPTOR_COLUMNS = ("D_mm", "la_mm", "lb_mm", "lc_mm", "EI", "FI", "form", "volume_mm3",
                       "surface_mm2", "sphericity", "roundness", "r_ins_mm",
                       "centroid_x_mm", "centroid_y_mm", "centroid_z_mm")
