@@ -13,10 +13,19 @@ and the ``fractured`` variant is run too.
 Peak stress = peak force / (pi (D/2)^2), D = 60 mm (the sieve size), as a nominal UCS of the
 irregular block. The quasi-static check halves the plate rate at the coarsest resolution.
 
+Peak: each test runs to ``--max-strain`` with the script's own 50 % post-peak stop disabled
+(``numerics.post_peak_drop = 1`` in ``spec.json``): the free block bounces for the first
+~1-1.5 mm between the plates (a few newtons, no bond broken), which would trip that stop rule.
+The peak is then found in ``force_displacement.csv`` by the same rule armed at the first crack
+(:func:`first_peak`): the largest force before the force falls below 50 % of its running
+maximum. A run ended by a fragment flying off the frictionless plates ("balls left the box")
+keeps its records; the peak comes long before.
+
 Usage::
 
     python benchmarks/bench_ucs_resolution.py [--k 10 15 20 30] [--rate 0.05] [--threads 1]
-        [--fractured] [--no-rate-check] [--out DIR]
+        [--max-strain 0.3] [--fractured [--fractured-k 10 15]] [--scatter-k 15 --scatter-n 2]
+        [--no-rate-check] [--out DIR]
 """
 from __future__ import annotations
 
@@ -187,6 +196,8 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--scatter-k", type=int, nargs="*", default=[],
                     help="resolutions at which --scatter-n more ball-model seeds run (intact)")
     ap.add_argument("--scatter-n", type=int, default=2)
+    ap.add_argument("--rate-check-k", type=int, nargs="*", default=None,
+                    help="resolutions of the half-rate check (default: the coarsest)")
     ap.add_argument("--no-rate-check", action="store_true", help="skip the half-rate run")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=None, help="keep the run directories here")
@@ -203,7 +214,8 @@ def main(argv=None) -> list[dict]:
               + ", ".join(" x ".join(f"{2e3 * h:.1f}" for h in f[1]) for f in fr), flush=True)
     ks = sorted(set(a.k))
     rows: list[dict] = []
-    rate_check = None
+    rc_k = [] if a.no_rate_check else (ks[:1] if a.rate_check_k is None else a.rate_check_k)
+    checks = []
     for k in ks:
         m, t_build = build_block(shape, k, fr, seed=a.seed)
         sd = write_one_block_sample(base / f"k{k}" / "sample", m, basis)
@@ -220,13 +232,15 @@ def main(argv=None) -> list[dict]:
                              solid_fraction=sf))
             print(f"  1/{k} {v}: {balls} balls, peak {s['peak_force_kn']:.3f} kN, "
                   f"{s['wall_s']:.0f} s", flush=True)
-        if k == ks[0] and not a.no_rate_check:
+        if k in rc_k:
             s2 = ucs(sd, base / f"k{k}" / "ucs_intact_half_rate", variant="intact", rate=0.5 * a.rate,
                      threads=a.threads, max_strain=a.max_strain)
-            p1 = rows[-len(variants)]["peak_force_kn"]
+            p1 = next(r["peak_force_kn"] for r in rows if r["k"] == k and r["variant"] == "intact")
             rate_check = {"k": k, "rate": a.rate, "peak_kn": p1, "half_rate_peak_kn": s2["peak_force_kn"],
                           "change_pct": 100 * (p1 - s2["peak_force_kn"]) / s2["peak_force_kn"],
-                          "half_rate_wall_s": s2["wall_s"], "half_rate_steps": s2["steps"]}
+                          "half_rate_wall_s": s2["wall_s"], "half_rate_steps": s2["steps"],
+                          "half_rate_strain_at_peak": s2["strain_at_peak"]}
+            checks.append(rate_check)
             print(f"  rate check 1/{k}: {a.rate} m/s -> {p1:.3f} kN, {0.5 * a.rate} m/s -> "
                   f"{s2['peak_force_kn']:.3f} kN ({rate_check['change_pct']:+.2f} %)", flush=True)
     scatter = {}
@@ -260,13 +274,13 @@ def main(argv=None) -> list[dict]:
               f"peaks {', '.join(f'{x:.3f}' for x in p)} kN, mean {p.mean():.3f} kN "
               f"({p.mean() * 1e3 / AREA_M2 / 1e6:.3f} MPa), sd {p.std(ddof=1):.3f} kN "
               f"(CV {100 * p.std(ddof=1) / p.mean():.0f} %)")
-    if rate_check:
-        print(f"\nquasi-static check at r_max/D = 1/{rate_check['k']}: peak at {rate_check['rate']} m/s "
-              f"is {rate_check['change_pct']:+.2f} % of the peak at half that rate "
-              f"({rate_check['half_rate_peak_kn']:.3f} kN, {rate_check['half_rate_steps']} steps, "
-              f"{rate_check['half_rate_wall_s']:.0f} s)")
+    for c in checks:
+        print(f"quasi-static check at r_max/D = 1/{c['k']}: peak at {c['rate']} m/s is "
+              f"{c['change_pct']:+.2f} % of the peak at half that rate ({c['half_rate_peak_kn']:.3f} kN "
+              f"at strain {c['half_rate_strain_at_peak']:.3f}, {c['half_rate_steps']} steps, "
+              f"{c['half_rate_wall_s']:.0f} s)")
     print(f"total wall time {time.time() - t_start:.0f} s")
-    (base / "results.json").write_text(json.dumps({"rows": rows, "rate_check": rate_check,
+    (base / "results.json").write_text(json.dumps({"rows": rows, "rate_checks": checks,
                                                    "scatter_kn": scatter},
                                                   indent=1, default=float))
     return rows
