@@ -8,8 +8,8 @@ The block ``spec["block"]`` of ``sample.npz`` (balls and bonds of ``spec["varian
 placed on a fixed floor wall; the top wall moves down at ``numerics.rate`` (m/s). Outputs:
 ``force_displacement.csv`` (``time_s, axial_disp_mm, axial_force_kn, axial_strain,
 cracks_tensile, cracks_shear``), ``cracks.csv``, ``summary.json`` (peak force, displacement at
-peak, crack counts, status). Stops at ``numerics.max_strain`` or when the force has dropped
-below ``(1 - post_peak_drop)`` of the peak. Exit code 3 = diverged, 2 = bad run directory.
+peak, crack counts, status). Stops at ``numerics.max_strain`` or, once a bond has broken, when
+the force has dropped below ``(1 - post_peak_drop)`` of the peak. Exit code 3 = diverged, 2 = bad run directory.
 """
 from __future__ import annotations
 
@@ -114,7 +114,10 @@ def main():
                 break
             if k % (20 * rec) == 0:
                 sc.progress(d / d_max, "ucs %.3f/%.3f mm force %.3f kN" % (1e3 * d, 1e3 * d_max, f / 1e3))
-            if d >= d_max or (peak > 0 and d > d_peak and f < (1 - drop) * peak):
+            # the post-peak stop applies once the block has started to fail (a bond broke):
+            # before that the free block's first contacts with the plates bounce (a few N)
+            failing = sum(c) > 0 or tracker is None
+            if d >= d_max or (failing and peak > 0 and d > d_peak and f < (1 - drop) * peak):
                 break
     if tracker is not None:
         for row in sc.crack_rows(tracker.check(), {"time_s": O.time, "axial_disp_mm": 1e3 * rate * O.time}):
