@@ -8,8 +8,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from bench_dst_common import THREADS, run, sample, table, workdir
+
 from srmyade.run.estimate import estimate_run
 
 

@@ -6,6 +6,7 @@ Run: python benchmarks/bench_dst_timestep.py
 from __future__ import annotations
 
 from bench_dst_common import run, sample, table, workdir
+
 from srmyade.errors import DivergenceError
 
 

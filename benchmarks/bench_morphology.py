@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from srmyade.morphology import (describe_mesh, inscribed_radius, principal_axes, roundness)
+from srmyade.morphology import describe_mesh, inscribed_radius, principal_axes, roundness
 from srmyade.morphology.files import load_mesh
 
 STONES = Path("/work/shared/data/eesd-stones")

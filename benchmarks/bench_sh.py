@@ -35,8 +35,16 @@ def main() -> None:
     args = ap.parse_args()
 
     from srmyade.morphology import describe_mesh
-    from srmyade.sh import (contains, evaluate_radius, fit_mesh, load_mesh, normalise, read_anm,
-                            reconstruct_mesh, series_volume)
+    from srmyade.sh import (
+        contains,
+        evaluate_radius,
+        fit_mesh,
+        load_mesh,
+        normalise,
+        read_anm,
+        reconstruct_mesh,
+        series_volume,
+    )
 
     n = args.degree
     blocks = [(p.stem, load_mesh(p, scale=1000.0)) for p in sorted((DATA / "eesd-stones").glob("*.stl"))]
@@ -50,9 +58,9 @@ def main() -> None:
     rows = []
     for name, mesh in blocks:
         ref = describe_mesh(mesh)
-        t_fit, fit = _best(lambda: fit_mesh(mesh, n), args.repeat)
-        t_rec, rec = _best(lambda: reconstruct_mesh(fit.coeffs), args.repeat)
-        t_desc, d = _best(lambda: describe_mesh(rec), 1)
+        t_fit, fit = _best(lambda mesh=mesh: fit_mesh(mesh, n), args.repeat)
+        t_rec, rec = _best(lambda fit=fit: reconstruct_mesh(fit.coeffs), args.repeat)
+        t_desc, d = _best(lambda rec=rec: describe_mesh(rec), 1)
         e = [abs(d[k] - ref[k]) / abs(ref[k]) * 100 for k in ("EI", "FI", "sphericity", "roundness", "volume_mm3")]
         row = (name, len(mesh.faces), 100 * fit.star_fraction, t_fit, t_rec, t_desc, t_fit + t_rec + t_desc, *e)
         rows.append(row)
@@ -75,7 +83,7 @@ def main() -> None:
           f"{inside.mean() * 50 ** 3 / series_volume(c):.4f}")
     for L in (2 * n, 4 * n):
         reconstruct_mesh(c, lmax_grid=L)
-        t_r, m = _best(lambda: reconstruct_mesh(c, lmax_grid=L), args.repeat)
+        t_r, m = _best(lambda L=L: reconstruct_mesh(c, lmax_grid=L), args.repeat)
         print(f"reconstruct_mesh lmax_grid={L}: {t_r * 1e3:.1f} ms, {len(m.faces)} faces, watertight "
               f"{m.is_watertight}, volume / series volume - 1 = {m.volume / series_volume(c) - 1:+.2e}")
     t_n, _ = _best(lambda: normalise(c), 1)

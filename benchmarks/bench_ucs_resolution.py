@@ -64,8 +64,13 @@ def random_fractures(shape, basis, n: int, seed: int) -> list:
     """``n`` cuboid fractures inside the block: sizes (Eqs. 7-9), orientations relative to the
     block axes (Eqs. 10-11), uniform placement inside the surface (paper preset laws)."""
     from srmyade.config import load_config
-    from srmyade.generate.fractures import (fracture_rotation, orientation_axes, place_fractures,
-                                            sample_fracture_sizes, sample_orientations)
+    from srmyade.generate.fractures import (
+        fracture_rotation,
+        orientation_axes,
+        place_fractures,
+        sample_fracture_sizes,
+        sample_orientations,
+    )
 
     fcfg = load_config("paper").fractures
     rng = np.random.default_rng(seed)

@@ -4,7 +4,8 @@ Implements Zhang, Hu, Boldini et al. (2021), "3D modelling of soil-rock mixtures
 considering the morphology and fracture characteristics of breakable blocks",
 Computers and Geotechnics.
 """
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("srmyade")

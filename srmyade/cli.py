@@ -10,7 +10,7 @@ import argparse
 import importlib
 import logging
 import sys
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 from srmyade import __version__
 from srmyade.errors import SrmyadeError
@@ -19,13 +19,13 @@ from srmyade.progress import set_quiet
 __all__ = ["main", "build_parser", "add_common"]
 
 
-# verb -> module holding its ``register``; order = order in ``--help``
+# verb -> "module" (its ``register``) or "module:function"; order = order in ``--help``
 _COMMAND_MODULES = (
     ("ct", "srmyade.ct.commands", "CT scan to labelled blocks, fractures and meshes"),
     ("morph", "srmyade.morphology.commands", "morphology descriptors of meshes"),
     ("sh", "srmyade.sh.commands", "spherical-harmonic fit, .anm import, degree study"),
     ("generate", "srmyade.generate.commands", "stochastic blocks and fractures from a library"),
-    ("build", "srmyade.pack.commands", "ball models and the S-RM sample in the shear box"),
+    ("build", "srmyade.pipeline_commands:register_build", "ball models and the S-RM sample in the shear box"),
     ("run", "srmyade.run.commands", "export and run YADE tests (direct shear, UCS)"),
     ("analyze", "srmyade.post.commands", "curves, Mohr-Coulomb, cracks, band, report"),
     ("pipeline", "srmyade.pipeline_commands", "every stage of a config, skipping unchanged ones"),
@@ -61,8 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-q", "--quiet", action="store_true", help="only errors; no progress bars")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     registered: set[str] = set()
-    for verb, module, helptext in _COMMAND_MODULES:
-        if module in registered:
+    for verb, entry, helptext in _COMMAND_MODULES:
+        module, _, func = entry.partition(":")
+        if entry in registered:
             continue
         try:
             mod = importlib.import_module(module)
@@ -72,8 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
             p = sub.add_parser(verb, help=f"{helptext} [not built yet]", description=helptext)
             p.set_defaults(func=_not_built(verb, module))
             continue
-        mod.register(sub)
-        registered.add(module)
+        getattr(mod, func or "register")(sub)
+        registered.add(entry)
     return parser
 
 

@@ -25,6 +25,8 @@ from typing import Any
 
 import yaml
 
+from srmyade.yade_scripts import srm_contract as contract
+
 __all__ = [
     "ConfigError",
     "Config",
@@ -99,6 +101,9 @@ class CTConfig:
     foam_max_fraction: float = f(0.5, lo=0, hi=1, doc="grey level below threshold*this is foam/air")
     smooth_iterations: int = f(0, lo=0, hi=100, doc="Taubin smoothing iterations on meshes")
     decimate_faces: int | None = f(None, lo=100, doc="decimate meshes to about this many faces; null: no")
+    thin_fractures: bool = f(True, doc="add the Hessian dark-sheet test and partial-volume fracture measurement")
+    fracture_sheet_depth: float = f(0.15, lo=0, lo_open=True,
+                                    doc="Hessian sheet threshold, fraction of the rock/void contrast")
 
 
 @dataclass
@@ -199,14 +204,17 @@ class FractureConfig:
     theta: AmplitudeGaussian = field(default_factory=lambda: AmplitudeGaussian(26.8, -1441.5, 70.2, 22.7, 0.0, 180.0))
     gamma: AmplitudeGaussian = field(default_factory=lambda: AmplitudeGaussian(15.6, 575.3, 53.0, 15.3, 0.0, 180.0))
     max_placement_tries: int = f(200, lo=1, doc="redraws of a fracture position cutting the block surface")
-    paper_fracture_ball_radius_mm: list[float] = f([0.1, 0.15],
-                                                   doc="paper's fracture filler balls (not needed here: voids are geometric)")
+    paper_fracture_ball_radius_mm: list[float] = f(
+        [0.1, 0.15], doc="paper's fracture filler balls (not needed here: voids are geometric)")
 
 
 @dataclass
 class BlockBallsConfig:
-    rmax_over_D: float = f(0.05, lo=0, hi=0.5, lo_open=True, doc="r_max = D/20 (paper: 10x smaller than the block radius)")
-    rmin_over_rmax: float = f(0.4, lo=0, hi=1, lo_open=True, doc="r_min / r_max (not in the paper; 0.4 lets the surface layer reach solid fraction 0.65, docs/pack.md)")
+    rmax_over_D: float = f(0.05, lo=0, hi=0.5, lo_open=True,
+                           doc="r_max = D/20 (paper: 10x smaller than the block radius)")
+    rmin_over_rmax: float = f(0.4, lo=0, hi=1, lo_open=True,
+                              doc="r_min / r_max (not in the paper; 0.4 lets the surface layer reach "
+                                  "solid fraction 0.65, docs/pack.md)")
     porosity: float = f(0.35, lo=0, hi=1, lo_open=True, hi_open=True, doc="porosity of the ball cluster (paper 0.35)")
     bond_gap_over_r: float = f(0.05, lo=0, doc="bond balls of one block whose gap < this * r_min")
     max_overlap_over_r: float = f(0.01, lo=0, doc="allowed ball overlap / smaller radius")
@@ -230,6 +238,14 @@ class SampleConfig:
     balance: bool = f(True, doc="YADE relaxation of the assembly")
     balance_max_iter: int = f(20000, lo=0)
     balance_unbalanced_force: float = f(0.05, lo=0, lo_open=True)
+    balance_friction: float = f(0.3, lo=0, doc="ball friction coefficient of the YADE balancing")
+    balance_damping: float = f(0.5, lo=0, hi=1, hi_open=True, doc="local damping of the balancing")
+    balance_wall_segments: int = f(192, lo=8, doc="facets of the balancing cylinder wall")
+    balance_check_every: int = f(200, lo=1, doc="steps between the balancing's rest checks")
+    balance_timestep_safety: float = f(0.5, lo=0, hi=1, lo_open=True,
+                                       doc="balancing time step / P-wave critical time step")
+    balance_rest_displacement: float = f(1e-3, lo=0, lo_open=True,
+                                         doc="at rest when no ball moved more than this x r_min")
     max_overlap: float = f(0.02, lo=0, hi=1, lo_open=True,
                            doc="largest ball overlap left after balancing (x smaller radius)")
     relax_max_iter: int = f(20000, lo=1, doc="step limit of one geometric overlap relaxation")
@@ -287,6 +303,9 @@ class DSTConfig:
                                              doc="also checkpoint every this many mm of shear")
     gravity_m_s2: float = f(9.81, lo=0)
     ring_segments: int = f(48, lo=8, doc="facets around each shear ring")
+    density_scaling: bool = f(False, doc="YADE density scaling (GlobalStiffnessTimeStepper)")
+    density_scaling_factor: float = f(4.0, lo=1, doc="target time step / unscaled time step")
+    density_scaling_interval_steps: int = f(50, lo=1, doc="steps between density-scaling updates")
     ke_limit_factor: float = f(1.0, lo=0, lo_open=True,
                                doc="diverged when kinetic energy > this * sigma_n * A * r_mean")
     quasi_static_inertial_limit: float = f(5e-3, lo=0, lo_open=True, doc="warn above this I")
@@ -362,7 +381,7 @@ class Config:
         return self.dst.shear_strain * self.box.diameter_mm
 
 
-VARIANTS = ("fractured", "intact", "unbreakable", "soil")
+VARIANTS = contract.VARIANTS  # one definition, shared with the YADE scripts
 
 
 # --------------------------------------------------------------------------- building

@@ -18,13 +18,14 @@ import hashlib
 import json
 import shutil
 import time
+from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from srmyade.config import Config, config_hash
 from srmyade.errors import SrmyadeError
-from srmyade.progress import get_logger
+from srmyade.progress import get_logger, progress_disabled
 from srmyade.provenance import provenance, write_json
 
 __all__ = ["run_pipeline", "STAGES", "run_key", "file_hash", "run_dst_batch", "stage_table"]
@@ -143,6 +144,9 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
         gathered back.
     timeout_s : float, optional
         Per-run wall-time limit.
+    show_progress : bool
+        Live progress (:class:`~srmyade.run.batch_progress.BatchProgress`): one line per run
+        with shear displacement, τ now and ETA, plus the batch ETA; off with ``-q``.
 
     Returns
     -------
@@ -160,20 +164,30 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
                                  timeout_s=timeout_s, show_progress=False, pure=False)
             results = client.gather(futures)
     else:
-        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            results = list(pool.map(lambda d: _run_one(str(d), threads=threads, timeout_s=timeout_s,
-                                                       show_progress=show_progress and jobs == 1),
-                                    run_dirs))
+        from srmyade.run.batch_progress import BatchProgress
+
+        names = [Path(d).name for d in run_dirs]
+        with BatchProgress(names, jobs=jobs, enabled=show_progress and not progress_disabled()) as bp:
+            def one(d: Path) -> dict:
+                bp.start(d.name)
+                res = _run_one(str(d), threads=threads, timeout_s=timeout_s, show_progress=False,
+                               on_progress=lambda f, msg, n=d.name: bp.update(n, f, msg))
+                bp.finish(d.name, str(res.get("status", "?")))
+                return res
+
+            with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+                results = list(pool.map(one, [Path(d) for d in run_dirs]))
     return {Path(d).name: r for d, r in zip(run_dirs, results)}
 
 
-def _run_one(run_dir: str, *, threads: int, timeout_s: float | None, show_progress: bool) -> dict:
+def _run_one(run_dir: str, *, threads: int, timeout_s: float | None, show_progress: bool,
+             on_progress: Callable[[float, str], None] | None = None) -> dict:
     """Run one directory; never raise (failures come back as a summary with the error)."""
     from srmyade.run.yade_runner import run_yade
 
     try:
         return run_yade(run_dir, "run_dst.py", threads=threads, timeout_s=timeout_s,
-                        show_progress=show_progress)
+                        show_progress=show_progress, on_progress=on_progress)
     except Exception as exc:  # reported per run; the batch goes on
         status = "diverged" if type(exc).__name__ == "DivergenceError" else "failed"
         return {"status": status, "error": str(exc), "run_dir": run_dir}
@@ -274,7 +288,10 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
 
         gen = generated if generated is not None else generate.load_generated(gen_dir / "generated.npz")
         echo("[sample] ball models and assembly in the shear box")
-        return pack.build_sample(cfg, gen, smp_dir, seed=seed, balance=cfg.sample.balance)
+        from srmyade.run.balance import balance_sample
+
+        return pack.build_sample(cfg, gen, smp_dir, seed=seed,
+                                 balance=balance_sample if cfg.sample.balance else None)
 
     smp_hash, _ = ledger.stage("sample", smp_inputs, [smp_dir / "sample.npz"], do_sample)
     # ---------------------------------------------------------------- runs

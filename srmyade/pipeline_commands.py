@@ -1,4 +1,5 @@
-"""CLI verbs ``srmyade pipeline CONFIG`` and ``srmyade demo``."""
+"""CLI verbs ``srmyade build CONFIG``, ``srmyade pipeline CONFIG`` and ``srmyade demo``: the
+verbs that chain stages (build = generate if needed -> pack -> YADE balancing)."""
 from __future__ import annotations
 
 import argparse
@@ -7,6 +8,44 @@ import time
 from pathlib import Path
 
 from srmyade.cli import add_common
+
+
+def register_build(sub: argparse._SubParsersAction) -> None:
+    """Add the ``build`` verb (``srmyade build CONFIG --out DIR [--generated DIR] [--no-balance]``)."""
+    p = sub.add_parser(
+        "build", help="ball models and the S-RM sample in the shear box",
+        description="Block ball models (template packing cut by each block, fracture voids, "
+                    "bonds), random placement in the cylindrical box to the target VBP, soil "
+                    "balls with the Eq. 20 overlap threshold chosen for the target porosity, and "
+                    "an optional YADE balancing. Writes sample.npz, sample.json, sample.png, "
+                    "porosity_curve.png. Runs `generate` first into OUT/generate when no "
+                    "--generated directory is given.")
+    p.add_argument("config", metavar="CONFIG", help="config YAML, or a preset name (paper, demo)")
+    add_common(p, out=True, seed=True, out_default="sample")
+    p.add_argument("--generated", default=None, metavar="DIR",
+                   help="directory (or generated.npz) written by `srmyade generate`")
+    p.add_argument("--no-balance", action="store_true", help="skip the YADE relaxation")
+    p.set_defaults(func=_build)
+
+
+def _build(args: argparse.Namespace) -> int:
+    from srmyade.config import load_config
+    from srmyade.generate import generate, load_generated
+    from srmyade.pack import build_sample
+    from srmyade.run.balance import balance_sample
+
+    cfg = load_config(args.config)
+    out = Path(args.out)
+    if args.generated:
+        gs = load_generated(args.generated)
+    else:
+        from srmyade.sh import load_library
+
+        gs = generate(cfg, load_library(cfg.sh.library), out / "generate", seed=args.seed)
+    path = build_sample(cfg, gs, out, seed=args.seed,
+                        balance=None if args.no_balance else balance_sample)
+    print(f"srmyade build: sample -> {path} (sample.json, sample.png, porosity_curve.png in {out}/)")
+    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,6 +88,9 @@ def _run(cfg, args, *, phantom: bool, scan=None) -> int:
     print(stage_table(res))
     failed = [k for k, v in res["stages"].items() if isinstance(v, dict) and v.get("status") == "failed"]
     print(f"done in {time.monotonic() - t0:.0f} s; outputs in {Path(args.out).resolve()}")
+    table = strength_summary(Path(res["report"]).parent / "strength.csv")
+    if table:
+        print(table)
     if Path(res["report"]).exists():
         print(f"report: {Path(res['report']).resolve()}")
     if failed:
@@ -56,6 +98,34 @@ def _run(cfg, args, *, phantom: bool, scan=None) -> int:
               file=sys.stderr)
         return 1
     return 0
+
+
+def strength_summary(path: Path) -> str:
+    """The c and φ table of ``strength.csv`` for the terminal ('' if there is none).
+
+    One row per variant: c and φ with their confidence intervals, r², tests, and how many of
+    them were end values (τ still rising when the test ended).
+    """
+    import pandas as pd
+
+    if not Path(path).is_file():
+        return ""
+    df = pd.read_csv(path)
+    if df.empty:
+        return ""
+
+    def ci(lo, hi):
+        return "" if pd.isna(lo) else f"[{lo:.1f}, {hi:.1f}]"
+
+    rows = [("variant", "c (kPa)", "c CI", "φ (°)", "φ CI", "r²", "tests", "end values")]
+    for r in df.itertuples():
+        rows.append((str(r.variant), f"{r.cohesion_kpa:.1f}",
+                     ci(r.cohesion_ci_low_kpa, r.cohesion_ci_high_kpa), f"{r.friction_angle_deg:.1f}",
+                     ci(r.friction_angle_ci_low_deg, r.friction_angle_ci_high_deg), f"{r.r2:.3f}",
+                     str(r.n_tests), str(getattr(r, "n_peak_at_end", 0))))
+    w = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(f"{c:>{w[i]}}" if i else f"{c:<{w[i]}}" for i, c in enumerate(row)) for row in rows]
+    return "Mohr-Coulomb strength (peak τ = c + σ tan φ):\n" + "\n".join(lines)
 
 
 def _pipeline(args: argparse.Namespace) -> int:

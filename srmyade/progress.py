@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import logging
 import os
-from typing import Iterable, TypeVar
+from collections.abc import Iterable
+from typing import TypeVar
 
 T = TypeVar("T")
 _QUIET = False
 
-__all__ = ["set_quiet", "progress", "get_logger"]
+__all__ = ["set_quiet", "progress", "progress_disabled", "get_logger"]
 
 
 def set_quiet(quiet: bool) -> None:
@@ -17,12 +18,20 @@ def set_quiet(quiet: bool) -> None:
     _QUIET = bool(quiet)
 
 
+def progress_disabled() -> bool:
+    """True after ``-q`` (:func:`set_quiet`) or with ``SRMYADE_NO_PROGRESS=1``."""
+    return _QUIET or os.environ.get("SRMYADE_NO_PROGRESS") == "1"
+
+
 def progress(iterable: Iterable[T] | None = None, *, total: int | None = None, desc: str = "",
              unit: str = "it"):
     """A tqdm progress bar (to stderr) unless quiet; usable as iterator or context manager."""
+    import sys
+
     from tqdm.auto import tqdm
 
-    disable = _QUIET or os.environ.get("SRMYADE_NO_PROGRESS") == "1"
+    # no bars when stderr is not a terminal: a log would fill with carriage returns
+    disable = progress_disabled() or not sys.stderr.isatty()
     return tqdm(iterable, total=total, desc=desc, unit=unit, disable=disable, leave=False,
                 mininterval=0.5, dynamic_ncols=True)
 

@@ -30,10 +30,10 @@ def software_versions() -> dict[str, str]:
 
 def provenance(config: Any = None, **extra: Any) -> dict:
     """A provenance record: time, versions, the config (as data) and any extra fields."""
-    from srmyade.config import config_hash, config_to_dict, Config
+    from srmyade.config import Config, config_hash, config_to_dict
 
     rec: dict[str, Any] = {
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "versions": software_versions(),
     }
     if config is not None:

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from srmyade.config import ConfigError, load_config, config_hash
+from srmyade.config import ConfigError, config_hash, load_config
 
 
 @pytest.fixture(scope="module")

@@ -68,7 +68,7 @@ def _overlap(R, d):
 
 def test_soil_servo_and_peak(soil_runs):
     peaks = {}
-    for s, (run_dir, summ, ts) in soil_runs.items():
+    for s, (_run_dir, summ, ts) in soil_runs.items():
         assert summ["status"] == "ok"
         for k in SUMMARY_KEYS:
             assert k in summ, k

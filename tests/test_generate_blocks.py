@@ -8,10 +8,22 @@ from scipy import stats
 
 from srmyade.config import load_config
 from srmyade.errors import InputError
-from srmyade.generate import (GenerationImpossible, PowerLaw, bounds_from_config, combine_coeffs,
-                              combined_size, draw_block_candidates, draw_weights, fit_power_exponent,
-                              generate, generate_set, grid_shape_stats, library_grid, load_generated)
-from srmyade.sh import contains, fit_radius_grid, build_library, reconstruct_mesh
+from srmyade.generate import (
+    GenerationImpossible,
+    PowerLaw,
+    bounds_from_config,
+    combine_coeffs,
+    combined_size,
+    draw_block_candidates,
+    draw_weights,
+    fit_power_exponent,
+    generate,
+    generate_set,
+    grid_shape_stats,
+    library_grid,
+    load_generated,
+)
+from srmyade.sh import build_library, contains, fit_radius_grid, reconstruct_mesh
 from srmyade.sh.fit import dh_colatitudes
 
 DEG, GRID = 8, 10

@@ -7,9 +7,16 @@ from scipy import integrate, stats
 
 from srmyade.config import load_config
 from srmyade.generate.distributions import amplitude_gaussian_law
-from srmyade.generate.fractures import (PlacementError, cuboid_probe_points, fracture_count,
-                                        fracture_rotation, orientation_axes, place_fractures,
-                                        sample_fracture_sizes, sample_orientations)
+from srmyade.generate.fractures import (
+    PlacementError,
+    cuboid_probe_points,
+    fracture_count,
+    fracture_rotation,
+    orientation_axes,
+    place_fractures,
+    sample_fracture_sizes,
+    sample_orientations,
+)
 
 ALPHA = 0.01
 N = 4000

@@ -9,9 +9,19 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from srmyade.errors import InputError
-from srmyade.morphology import (check_mesh, describe_fracture, describe_mesh, form_class,
-                                fracture_axis, fracture_frequency, fracture_orientation,
-                                inscribed_radius, principal_axes, roundness, sphericity)
+from srmyade.morphology import (
+    check_mesh,
+    describe_fracture,
+    describe_mesh,
+    form_class,
+    fracture_axis,
+    fracture_frequency,
+    fracture_orientation,
+    inscribed_radius,
+    principal_axes,
+    roundness,
+    sphericity,
+)
 
 
 # ---------------------------------------------------------------- shapes
@@ -126,7 +136,6 @@ def test_principal_axes_do_not_depend_on_triangulation():
     np.testing.assert_allclose(np.abs(np.sum(a0 * a1, axis=1)), 1.0, atol=1e-4)
     np.testing.assert_allclose(e0, e1, rtol=0.005)
     # the plain vertex covariance is biased by the refinement; ours is not
-    vv = fine.vertices - fine.vertices.mean(axis=0)
     assert abs(fine.vertices.mean(axis=0)[0]) > 0.5
     assert abs(c1[0]) < 1e-6
 

@@ -3,7 +3,6 @@ variants, impossible targets."""
 from __future__ import annotations
 
 import json
-
 import re
 
 import numpy as np
@@ -14,6 +13,7 @@ from srmyade.config import load_config
 from srmyade.errors import InputError
 from srmyade.generate.io import GeneratedSet
 from srmyade.pack import build_sample, load_sample, union_porosity
+from srmyade.run.balance import balance_sample
 
 
 def _sphere_set(d_mm: np.ndarray, *, degree: int = 2, n_frac_block: int = 0) -> GeneratedSet:
@@ -206,9 +206,13 @@ def test_unrelaxable_porosity_names_the_lowest_reachable(tmp_path):
     assert "soil.target_porosity" in msg
     lowest = float(re.search(r"lowest porosity reached overlap-free is (0\.\d+)", msg).group(1))
     advice = float(re.search(r"soil.target_porosity >= (0\.\d+)", msg).group(1))
-    assert 0.40 < lowest <= advice < lowest + 0.0051
+    # the advice is the first 0.005 grid value at or above the lowest that was re-checked to build
+    assert 0.40 < lowest <= advice <= lowest + 0.005 * 4 + 1e-9
+    assert "checked: a build at that target relaxes overlap-free" in msg
+    assert e.value.advice == pytest.approx(advice, abs=1e-9)
     curve = json.loads((tmp_path / "a" / "porosity_curve.json").read_text())
     assert curve["porosity_lowest_reachable"] == pytest.approx(lowest, abs=5e-4)
+    assert curve["porosity_advised"] == pytest.approx(advice, abs=1e-9)
     assert any(not r["converged"] for r in curve["relaxation_runs"])
     assert (tmp_path / "a" / "porosity_curve.png").is_file()
     assert not (tmp_path / "a" / "sample.npz").exists()
@@ -224,7 +228,7 @@ def test_balancing_keeps_porosity(tmp_path):
     cfg = _cfg(100, 60, 15.0, (3.8, 4.0), 0.50, 0.2)
     cfg.sample.balance_max_iter = 1500
     gs = _sphere_set(_blocks_for(cfg, 12, 16))
-    build_sample(cfg, gs, tmp_path, seed=2, balance=True)
+    build_sample(cfg, gs, tmp_path, seed=2, balance=balance_sample)
     meta = json.loads((tmp_path / "sample.json").read_text())
     assert meta["balanced"] and meta["balance"]["iterations"] > 0
     assert meta["balance"]["max_overlap"] <= cfg.sample.max_overlap  # at rest, DST stiffness

@@ -6,10 +6,21 @@ import pytest
 
 from srmyade.config import load_config
 from srmyade.generate.io import GeneratedSet
-from srmyade.pack import (RadialShape, block_balls, bond_components, build_block_models,
-                          clump_mass_properties, ellipsoid_shape, lens_volume, max_overlap_ratio,
-                          segments_cross_voids, shape_volume, sphere_shape, sphere_directions,
-                          template_packing)
+from srmyade.pack import (
+    RadialShape,
+    block_balls,
+    bond_components,
+    build_block_models,
+    clump_mass_properties,
+    ellipsoid_shape,
+    lens_volume,
+    max_overlap_ratio,
+    segments_cross_voids,
+    shape_volume,
+    sphere_directions,
+    sphere_shape,
+    template_packing,
+)
 
 D = 0.06  # 60 mm block, metres
 BB = load_config("paper").block_balls  # the default resolution: r_max = D/20

@@ -6,8 +6,7 @@ import pandas as pd
 import pytest
 
 from srmyade.errors import InputError
-from srmyade.post import (detect_stages, find_peak, read_run, residual_stress, run_metrics,
-                          write_synthetic_run)
+from srmyade.post import detect_stages, find_peak, read_run, residual_stress, run_metrics, write_synthetic_run
 
 
 def _piecewise():
@@ -129,13 +128,9 @@ def test_identity_falls_back_to_directory_name(tmp_path):
     assert (run.variant, run.normal_stress_kpa) == ("soil", 150.0)
 
 
-def test_shear_plane_from_spec_before_sample(tmp_path):
+def test_shear_plane_from_index_before_sample(tmp_path):
     run_dir = write_synthetic_run(tmp_path)
-    spec = json.loads((run_dir / "spec.json").read_text())
     assert read_run(run_dir).shear_plane_z_mm == pytest.approx(50.0)  # from sample.npz
-    spec["box"] = {"box_floor_z": 0.01, "box_split_z": 0.02}
-    (run_dir / "spec.json").write_text(json.dumps(spec))
-    assert read_run(run_dir).shear_plane_z_mm == pytest.approx(30.0)
     (run_dir / "rotations").mkdir()
     (run_dir / "rotations" / "rotations.json").write_text(json.dumps({"shear_plane_z_mm": 42.0}))
     assert read_run(run_dir).shear_plane_z_mm == pytest.approx(42.0)

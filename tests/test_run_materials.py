@@ -11,7 +11,7 @@ from srmyade.config import load_config
 from srmyade.errors import InputError
 from srmyade.run.estimate import estimate_run, format_estimate
 from srmyade.run.export import export_dst, export_ucs, shear_velocity_from_inertial
-from srmyade.run.materials import (bond_force_limits, pfc_linear_kn, yade_kn, yade_materials)
+from srmyade.run.materials import bond_force_limits, pfc_linear_kn, yade_kn, yade_materials
 from srmyade.run.synthetic import make_test_sample
 
 

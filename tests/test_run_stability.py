@@ -81,3 +81,38 @@ def test_same_seed_same_machine_bit_identical(sample, tmp_path):
     assert texts[0] == texts[1]
     a = np.genfromtxt(tmp_path / "rep0" / "timeseries.csv", delimiter=",", names=True)
     assert np.all(np.isfinite(a["shear_stress_kpa"]))
+
+
+@pytest.fixture(scope="module")
+def block_sample(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ds_sample")
+    make_test_sample(d, diameter=0.05, height=0.03, soil_radius=(0.0024, 0.0025),
+                     blocks=[((0.0, 0.0, 0.015), 0.008)], block_ball_radius=0.0015, seed=4)
+    return d
+
+
+def test_density_scaling_keeps_the_consolidated_column_and_raises_the_time_step(block_sample, tmp_path):
+    """YADE density scaling changes inertia, not weight: the consolidated column carries the same
+    load (floor reaction = plate force + weight) within 1 %, with a larger time step."""
+    runs = {}
+    for on in (False, True):
+        cfg = load_config("paper", overrides={"dst": {
+            "record_interval_mm": 0.1, "shear_strain": 0.004, "density_scaling": on,
+            "density_scaling_factor": 3.0, "consolidation_unbalanced": 0.01,
+            "gravity_m_s2": 100.0}})  # a weight ~ 1/7 of the plate force, so a scaled weight would show
+        rd = export_dst(block_sample, tmp_path / f"ds_{on}", variant="fractured", normal_stress_kpa=50.0,
+                        cfg=cfg)
+        summ = run_yade(rd, "run_dst.py", threads=1, show_progress=False)
+        ts = np.genfromtxt(rd / "timeseries.csv", delimiter=",", names=True)
+        runs[on] = (summ, ts[0])
+    (s0, r0), (s1, r1) = runs[False], runs[True]
+    assert s0["density_scaling"]["enabled"] is False and s1["density_scaling"]["enabled"] is True
+    assert s1["density_scaling"]["target_timestep_s"] == pytest.approx(3.0 * s0["timestep_s"])
+    assert s1["timestep_s"] > 1.5 * s0["timestep_s"]
+    assert s1["density_scaling"]["scaling_min"] < 1.0  # some balls got heavier inertia
+    for key in ("floor_force_kn", "normal_force_kn"):
+        assert r1[key] == pytest.approx(r0[key], rel=0.01), key
+    # the weight is unchanged: floor reaction - plate force is the sample's weight in both runs
+    w0, w1 = r0["floor_force_kn"] - r0["normal_force_kn"], r1["floor_force_kn"] - r1["normal_force_kn"]
+    assert w0 > 0.005  # kN: the sample's weight at 100 m/s^2 (~6.6 N)
+    assert w1 == pytest.approx(w0, rel=0.1)

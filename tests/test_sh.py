@@ -7,8 +7,16 @@ import trimesh
 from scipy.special import sph_harm_y
 
 from srmyade.errors import InputError
-from srmyade.sh import (contains, evaluate_radius, fit_mesh, make_real_symmetric, reconstruct_mesh,
-                        series_volume, symmetry_error, truncate)
+from srmyade.sh import (
+    contains,
+    evaluate_radius,
+    fit_mesh,
+    make_real_symmetric,
+    reconstruct_mesh,
+    series_volume,
+    symmetry_error,
+    truncate,
+)
 
 
 def random_shape(degree: int, seed: int, mean_radius: float = 10.0, rough: float = 0.15) -> np.ndarray:

@@ -9,8 +9,19 @@ import trimesh
 
 from srmyade.errors import InputError
 from srmyade.morphology import principal_axes
-from srmyade.sh import (Library, evaluate_radius, fit_mesh, import_anm, load_library, normalise,
-                        read_anm, reconstruct_mesh, rotate_coeffs, series_volume, symmetry_error)
+from srmyade.sh import (
+    Library,
+    evaluate_radius,
+    fit_mesh,
+    import_anm,
+    load_library,
+    normalise,
+    read_anm,
+    reconstruct_mesh,
+    rotate_coeffs,
+    series_volume,
+    symmetry_error,
+)
 from srmyade.sh.evaluate import cartesian_to_spherical
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,7 +1,6 @@
 """The YADE runner against the real yade: output parsed, failures turned into clear errors."""
 from __future__ import annotations
 
-import json
 import time
 
 import pytest

@@ -1,4 +1,3 @@
-# -*- coding: utf-8 -*-
 """YADE balancing of an S-RM assembly: blocks as rigid clumps, soil balls free.
 
 Run by ``srmyade build`` in a work directory holding this script, ``balance_spec.json`` and
@@ -18,20 +17,34 @@ over the last ``check_every`` steps; or at the iteration limit. Progress lines:
 """
 import json
 import math
+import os
 import sys
 import time
 
 import numpy as np
-from yade import O, utils, geom
-from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, Bo1_Facet_Aabb,
-                          Bo1_Wall_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
-                          Ig2_Facet_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
-                          Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack,
-                          NewtonIntegrator, FrictMat, PyRunner)
+from yade import O, geom, utils
+from yade.wrapper import (
+    Bo1_Facet_Aabb,
+    Bo1_Sphere_Aabb,
+    Bo1_Wall_Aabb,
+    ForceResetter,
+    FrictMat,
+    Ig2_Facet_Sphere_ScGeom,
+    Ig2_Sphere_Sphere_ScGeom,
+    Ig2_Wall_Sphere_ScGeom,
+    InsertionSortCollider,
+    InteractionLoop,
+    Ip2_FrictMat_FrictMat_FrictPhys,
+    Law2_ScGeom_FrictPhys_CundallStrack,
+    NewtonIntegrator,
+)
 
-# ---------------------------------------------------------------- parameters
+sys.path.insert(0, os.getcwd())
+import srm_contract as contract  # noqa: E402  (copied beside this script by srmyade.run.balance)
+
+# ---------------------------------------------------------------- parameters (strict: no defaults)
 with open("balance_spec.json") as fh:
-    spec = json.load(fh)
+    spec = contract.check_spec(json.load(fh))
 D = float(spec["box_diameter"])
 H = float(spec["box_height"])
 young = float(spec["young"])
@@ -41,13 +54,13 @@ friction = float(spec["friction"])
 damping = float(spec["damping"])
 max_iter = int(spec["max_iter"])
 target_unb = float(spec["unbalanced_force"])
-tol = float(spec.get("max_overlap", 0.02))
-wall_young = float(spec.get("wall_young", 10 * young))
-chunk = int(spec.get("check_every", 200))
-dt_safety = float(spec.get("timestep_safety", 0.5))
-segments = int(spec.get("wall_segments", 48))
+tol = float(spec["max_overlap"])
+wall_young = float(spec["wall_young"])
+chunk = int(spec["check_every"])
+dt_safety = float(spec["timestep_safety"])
+segments = int(spec["wall_segments"])
 
-z = np.load("sample.npz")
+z = np.load(spec["sample"])
 pos = np.asarray(z["ball_pos"], float)
 rad = np.asarray(z["ball_radius"], float)
 owner = np.asarray(z["ball_owner"], int)
@@ -121,11 +134,11 @@ def positions():
 # ---------------------------------------------------------------- run
 t0 = time.time()
 status, unb, moved = "max_iter", float("nan"), float("nan")
-rest_disp = float(spec.get("rest_displacement", 1e-3)) * float(rad.min())
+rest_disp = float(spec["rest_displacement"]) * float(rad.min())
 O.step()  # build the interactions of the start state
 ov0 = max_overlap()
 ov = ov0
-print("SRMYADE_PROGRESS 0.0 balancing %d balls, max overlap %.4f" % (len(rad), ov0))
+print(contract.format_progress(0.0, "balancing %d balls, max overlap %.4f" % (len(rad), ov0)))
 sys.stdout.flush()
 p_prev = positions()
 while O.iter < max_iter:
@@ -135,8 +148,9 @@ while O.iter < max_iter:
     p_now = positions()
     moved = float(np.max(np.linalg.norm(p_now - p_prev, axis=1))) if len(p_now) else 0.0
     p_prev = p_now
-    print("SRMYADE_PROGRESS %.4f iter %d unbalanced %.3g max overlap %.4f max move %.3g m"
-          % (O.iter / float(max_iter), O.iter, unb, ov, moved))
+    print(contract.format_progress(O.iter / float(max_iter),
+                                   "iter %d unbalanced %.3g max overlap %.4f max move %.3g m"
+                                   % (O.iter, unb, ov, moved)))
     sys.stdout.flush()
     # at rest: overlaps within the tolerance and either the forces balance (the unbalanced
     # force is nan with no contact) or nothing moves any more (a loose, unconfined packing
@@ -149,7 +163,7 @@ new_pos = np.array([list(O.bodies[int(i)].state.pos) for i in ids]).reshape(-1, 
 if not np.all(np.isfinite(new_pos)):
     with open("summary.json", "w") as fh:
         json.dump({"status": "diverged", "reason": "NaN ball position"}, fh)
-    sys.exit(3)
+    sys.exit(contract.EXIT_DIVERGED)
 n_out = escaped()
 np.savez("balanced.npz", ball_pos=new_pos)
 with open("summary.json", "w") as fh:
@@ -158,6 +172,6 @@ with open("summary.json", "w") as fh:
                "max_move_last_check_m": moved, "rest_displacement_m": rest_disp,
                "young": young, "n_escaped": int(n_out), "dt": O.dt, "n_balls": int(len(rad)),
                "wall_time_s": time.time() - t0}, fh, indent=2)
-print("SRMYADE_PROGRESS 1.0 %s after %d iterations" % (status, O.iter))
+print(contract.format_progress(1.0, "%s after %d iterations" % (status, O.iter)))
 sys.stdout.flush()
 sys.exit(0)

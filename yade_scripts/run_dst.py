@@ -5,19 +5,26 @@ Run inside a run directory exported by ``srmyade run dst``::
     yade -n -j2 -x run_dst.py            # fresh run
     yade -n -j2 -x run_dst.py --resume   # continue from checkpoint.yade.gz + checkpoint.json
 
-Every parameter comes from ``spec.json``; the ball set from ``sample.npz``. Stages:
-1. scene: balls of the variant, bonds inside blocks (or rigid clumps), box of facets + walls;
-2. consolidation: the top plate is servo-controlled until sigma_n is within tolerance and the
-   unbalanced force is below ``numerics.consolidation_unbalanced``;
-3. shear: the upper ring (facets) moves along +x at ``numerics.shear_velocity`` while the
-   servo keeps N / A_c(d) = sigma_n (A_c = overlap of the two ring sections) until
-   ``numerics.shear_displacement``.
+Every parameter comes from ``spec.json`` (checked against ``srm_contract.DST_SPEC``: no
+defaults here); the ball set from ``sample.npz``. Phases, each a function over one
+:class:`DstState` (JSON-able, saved beside every checkpoint) and one :class:`Controls` (the live
+helpers: recorders, servo, bond tracker, soil-block patcher):
+
+1. :func:`build_scene` -- balls of the variant, bonds inside blocks (or rigid clumps), the box;
+2. :func:`consolidate` -- the top plate is servo-controlled until sigma_n is within tolerance
+   and the unbalanced force is below ``numerics.consolidation_unbalanced``;
+3. :func:`shear` -- the upper ring (facets) moves along +x at ``numerics.shear_velocity`` while
+   the servo keeps N / A_c(d) = sigma_n (A_c = overlap of the two ring sections) until
+   ``numerics.shear_displacement``;
+4. :func:`finish` -- quasi-static checks, ``summary.json``.
+
 Outputs: ``timeseries.csv``, ``cracks.csv``, ``rotations/rot_<d>mm.csv``, ``summary.json``,
-``checkpoint.yade.gz`` + ``checkpoint.json``. Exit code 3 = diverged (summary status
-"diverged"), 2 = bad run directory.
+``checkpoint.yade.gz`` + ``checkpoint.json``. Exit codes: ``srm_contract.EXIT_DIVERGED`` (3,
+summary status "diverged"), ``EXIT_BAD_RUN_DIR`` (2).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
@@ -28,16 +35,82 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)) if "__file__" in globals() else ".")
 sys.path.insert(0, os.getcwd())
 import srm_common as sc  # noqa: E402
+from srm_contract import EXIT_BAD_RUN_DIR, EXIT_DIVERGED, SOIL, peak_of  # noqa: E402
 from yade import O, geom, utils  # noqa: E402
 
 RUN_DIR = os.getcwd()
 TS_COLUMNS = ["time_s", "step", "shear_disp_mm", "vertical_disp_mm", "shear_stress_kpa",
               "normal_stress_kpa", "cracks_tensile", "cracks_shear", "unbalanced_force",
               "inertial_number", "coordination", "shear_force_kn", "shear_force_lower_kn",
-              "normal_force_kn", "area_mm2", "kinetic_energy_j"]
+              "normal_force_kn", "area_mm2", "kinetic_energy_j", "floor_force_kn"]
 CRACK_COLUMNS = ["time_s", "x_mm", "y_mm", "z_mm", "type", "shear_disp_mm", "phase", "block",
                  "ball1", "ball2"]
 ROT_COLUMNS = ["x_mm", "y_mm", "z_mm", "radius_mm", "owner", "rot_y_rad"]
+
+
+@dataclasses.dataclass
+class DstState:
+    """Everything a run needs to continue after ``O.load`` (written to ``checkpoint.json``)."""
+
+    variant: str
+    ball_ids: list
+    owner: list
+    clump_ids: list
+    box: dict
+    bond_pairs: list
+    dropped_bonds: int
+    dt_crit: float
+    d_mean: float
+    r_max_soil: float
+    r_max: float
+    r_mean: float
+    phase: str = "consolidation"
+    consolidation_steps: int = 0
+    shear_steps: int = 0
+    ts_rows: int = 0
+    crack_rows: int = 0
+    next_record: float = 0.0
+    next_snapshot: int = 0
+    next_checkpoint_d: float | None = None
+    warnings: list = dataclasses.field(default_factory=list)
+    wall_time_s: float = 0.0
+    shear_wall_s: float = 0.0
+    stats_unb: list = dataclasses.field(default_factory=list)
+    stats_I: list = dataclasses.field(default_factory=list)
+    tracker: dict | None = None
+    last_checkpoint: str | None = None
+    servo_vi: float = 0.0
+    servo_band_violations: int = 0
+    x_upper0: float = 0.0
+    z_top0: float = 0.0
+    H: float = float("nan")
+    rho: float = float("nan")
+    I_nominal: float | None = None
+    n_patched: int = 0
+    resumed: int = 0
+    control_time_s: dict = dataclasses.field(
+        default_factory=lambda: {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
+    energy_consolidation: dict | None = None
+
+    @property
+    def n_balls(self):
+        return len(self.ball_ids)
+
+    @property
+    def n_bonds(self):
+        return len(self.bond_pairs)
+
+    def to_json(self):
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data):
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise sc.SpecError("checkpoint.json has unknown keys %s: it was written by another "
+                               "version of run_dst.py; start the run afresh" % ", ".join(unknown))
+        return cls(**data)
 
 
 # --------------------------------------------------------------------------- scene
@@ -51,7 +124,7 @@ def build_box(spec, sample, mat_wall, top_z):
     R = 0.5 * sample["box_diameter"]
     z0 = sample["box_floor_z"]
     zs = z0 + sample["box_split_z"]
-    nseg = int(spec["box"].get("ring_segments", 48))
+    nseg = int(spec["box"]["ring_segments"])
     Rc = R / math.cos(math.pi / nseg)
     rmax = float(np.max(sample["radius"]))
     flange = float(spec["numerics"]["shear_displacement"]) + 4 * rmax
@@ -72,58 +145,50 @@ def build_box(spec, sample, mat_wall, top_z):
 
 
 def build_scene(spec):
-    """Materials, balls, bonds/clumps, box and engines; return the run state dict."""
-    sample = sc.load_variant(os.path.join(RUN_DIR, spec.get("sample", "sample.npz")), spec["variant"])
+    """Materials, balls, bonds/clumps, box and engines; return the fresh :class:`DstState`."""
+    sample = sc.load_variant(os.path.join(RUN_DIR, spec["sample"]), spec["variant"])
     if len(sample["radius"]) == 0:
-        raise sc.SpecError("variant %s of %s has no balls" % (spec["variant"], spec.get("sample")))
+        raise sc.SpecError("variant %s of %s has no balls" % (spec["variant"], spec["sample"]))
     O.reset()
     mats = sc.make_materials(spec)
     clumps = spec["variant"] == "unbreakable"
     balls = sc.add_balls(sample, mats, clumps=clumps)
     top_z = float(np.max(sample["pos"][:, 2] + sample["radius"])) + 0.05 * float(np.min(sample["radius"]))
     box = build_box(spec, sample, mats["wall"], top_z)
-    O.engines = sc.make_engines(spec)
+    O.engines = sc.make_engines(spec, density_scaling=spec["density_scaling"])
     sc.soil_block_friction(O.engines[2].physDispatcher.functors[0], mats, spec)
-    dt_crit = sc.critical_timestep(sample, spec)
+    dt_crit = sc.critical_timestep(sample["radius"], sample["owner"], spec["materials"],
+                                   spec["variant"])
     O.dt = float(spec["numerics"]["timestep_safety"]) * dt_crit
     bond_pairs = []
     if len(sample["bonds"]):
         bond_pairs = sc.make_bonds(sample["bonds"], balls["ball_ids"], spec)
-    soil = sample["owner"] == sc.SOIL
+    soil = sample["owner"] == SOIL
     rad_soil = sample["radius"][soil] if np.any(soil) else sample["radius"]
-    state = {
-        "phase": "consolidation", "variant": spec["variant"],
-        "ball_ids": [int(i) for i in balls["ball_ids"]], "owner": [int(v) for v in sample["owner"]],
-        "clump_ids": balls["clump_ids"], "n_clumps_start": len(balls["clump_ids"]),
-        "box": box, "bond_pairs": bond_pairs, "dropped_bonds": sample["dropped_bonds"],
-        "dt_crit": dt_crit, "d_mean": float(2 * np.mean(rad_soil)),
-        "r_max_soil": float(np.max(rad_soil)), "r_max": float(np.max(sample["radius"])),
-        "r_mean": float(np.mean(sample["radius"])),
-        "n_balls": int(len(sample["radius"])), "n_bonds": len(bond_pairs),
-        "consolidation_steps": 0, "shear_steps": 0, "ts_rows": 0, "crack_rows": 0,
-        "next_record": 0.0, "next_snapshot": 0, "next_checkpoint_d": None,
-        "warnings": [], "wall_time_s": 0.0, "shear_wall_s": 0.0, "stats": {"unb": [], "I": []},
-        "tracker": None, "last_checkpoint": None,
-    }
+    st = DstState(
+        variant=spec["variant"], ball_ids=[int(i) for i in balls["ball_ids"]],
+        owner=[int(v) for v in sample["owner"]], clump_ids=balls["clump_ids"], box=box,
+        bond_pairs=bond_pairs, dropped_bonds=sample["dropped_bonds"], dt_crit=dt_crit,
+        d_mean=float(2 * np.mean(rad_soil)), r_max_soil=float(np.max(rad_soil)),
+        r_max=float(np.max(sample["radius"])), r_mean=float(np.mean(sample["radius"])))
     if sample["dropped_bonds"]:
-        state["warnings"].append("%d bonds across blocks or with soil were dropped"
-                                 % sample["dropped_bonds"])
-    return state
+        st.warnings.append("%d bonds across blocks or with soil were dropped" % sample["dropped_bonds"])
+    return st
 
 
 # --------------------------------------------------------------------------- measurements
 def shear_disp(st):
-    b = O.bodies[st["box"]["upper"][0]]
-    return b.state.pos[0] - st["x_upper0"]
+    b = O.bodies[st.box["upper"][0]]
+    return b.state.pos[0] - st.x_upper0
 
 
 def plate_z(st):
-    return O.bodies[st["box"]["top"]].state.pos[2]
+    return O.bodies[st.box["top"]].state.pos[2]
 
 
 def measure(st, d):
     """Forces and stresses now (N, Pa, m^2)."""
-    box = st["box"]
+    box = st.box
     area = sc.overlap_area(box["R"], d)
     fn = O.forces.f(box["top"])[2]
     t_up = -utils.sumForces(box["upper"], (1, 0, 0))
@@ -145,11 +210,10 @@ class Servo:
     the side-car).
     """
 
-    def __init__(self, st, target, gain, vmax, interval, ki=0.05):
-        self.top = st["box"]["top"]
+    def __init__(self, st, target, gain, vmax, interval, ki):
+        self.top = st.box["top"]
         self.st = st
         self.target, self.gain, self.vmax, self.n, self.ki = target, gain, vmax, interval, ki
-        st.setdefault("servo_vi", 0.0)
 
     def update(self, area):
         fn = O.forces.f(self.top)[2]
@@ -159,12 +223,12 @@ class Servo:
                 kn += i.phys.kn
         if kn <= 0:
             v = -self.vmax
-            self.st["servo_vi"] = 0.0
+            self.st.servo_vi = 0.0
         else:
             vp = -self.gain * (self.target * area - fn) / (kn * self.n * O.dt)
-            vi = self.st["servo_vi"] + self.ki * vp
+            vi = self.st.servo_vi + self.ki * vp
             vi = max(-self.vmax, min(self.vmax, vi))
-            self.st["servo_vi"] = vi
+            self.st.servo_vi = vi
             v = max(-self.vmax, min(self.vmax, vp + vi))
         O.bodies[self.top].state.vel = (0, 0, v)
         return fn / area
@@ -172,23 +236,15 @@ class Servo:
 
 # --------------------------------------------------------------------------- helpers
 def divergence_limits(spec, st):
-    box = st["box"]
+    box = st.box
     num = spec["numerics"]
     R, z0 = box["R"], box["z0"]
-    m = 2 * st["r_max"] + 0.01 * R
+    m = 2 * st.r_max + 0.01 * R
     dmax = float(num["shear_displacement"])
-    ke_max = float(num.get("ke_limit_factor", 1.0)) * float(spec["normal_stress_pa"]) * \
-        math.pi * R * R * st["r_mean"]
+    ke_max = float(num["ke_limit_factor"]) * float(spec["normal_stress_pa"]) * \
+        math.pi * R * R * st.r_mean
     return {"ke_max": ke_max, "lo": (-R - m, -R - m, z0 - m),
             "hi": (R + dmax + m, R + m, box["upper_top"] + m)}
-
-
-def track_cracks(st, tracker, cracks_out, d, phase):
-    new = tracker.check()
-    if new:
-        for row in sc.crack_rows(new, {"time_s": O.time, "shear_disp_mm": 1e3 * d, "phase": phase}):
-            cracks_out.add(row)
-        st["crack_rows"] = cracks_out.n
 
 
 def rotation_snapshot(st, d_mm):
@@ -200,10 +256,10 @@ def rotation_snapshot(st, d_mm):
     """
     os.makedirs(os.path.join(RUN_DIR, "rotations"), exist_ok=True)
     path = os.path.join(RUN_DIR, "rotations", "rot_%07.2fmm.csv" % d_mm)
-    half = 2.0 * st["r_max_soil"]
+    half = 2.0 * st.r_max_soil
     with open(path, "w") as fh:
         fh.write(",".join(ROT_COLUMNS) + "\n")
-        for bid, own in zip(st["ball_ids"], st["owner"]):
+        for bid, own in zip(st.ball_ids, st.owner):
             s = O.bodies[bid].state
             p = s.pos
             if abs(p[1]) < half:
@@ -221,305 +277,360 @@ def vtk_snapshot(tag):
     vtk.exportFacets()
 
 
-def checkpoint(st, tracker, cracks_out=None, d=0.0, phase="shear"):
-    """Save scene + side-car; the bond set is brought up to date first so that it is exact."""
-    if tracker is not None:
-        if cracks_out is not None:
-            track_cracks(st, tracker, cracks_out, d, phase)
-        st["tracker"] = tracker.state()
-    sc.save_checkpoint(RUN_DIR, st)
-    st["last_checkpoint"] = os.path.join(RUN_DIR, "checkpoint.yade.gz")
+class Controls:
+    """The live helpers of a run (rebuilt after a resume): recorders, servo, bond tracker,
+    soil-block patcher, divergence limits, and the per-step control code they share."""
+
+    def __init__(self, spec, st, resumed):
+        num = spec["numerics"]
+        self.spec, self.st = spec, st
+        self.target = float(spec["normal_stress_pa"])
+        self.every = {k: max(1, int(num[k])) for k in (
+            "servo_interval_steps", "crack_interval_steps", "patch_interval_steps",
+            "check_interval_steps")}
+        owner_body = sc.owner_lookup(st.ball_ids, np.array(st.owner), len(O.bodies))
+        radius_body = np.zeros(len(O.bodies))
+        for bid in st.ball_ids:
+            radius_body[bid] = O.bodies[bid].shape.radius
+        self.has_soil = any(o == SOIL for o in st.owner)
+        has_block = any(o >= 0 for o in st.owner)
+        self.patcher = (sc.SoilBlockPatcher(spec, owner_body, radius_body)
+                        if self.has_soil and has_block else None)
+        self.tracker = None
+        if st.bond_pairs:
+            if resumed and st.tracker:
+                self.tracker = sc.BondTracker.restore(st.bond_pairs, st.tracker["alive"],
+                                                      st.tracker["counts"], owner_body)
+            else:
+                self.tracker = sc.BondTracker(st.bond_pairs, owner_body)
+        self.ts = sc.CsvRecorder(os.path.join(RUN_DIR, "timeseries.csv"), TS_COLUMNS,
+                                 keep_rows=st.ts_rows if resumed else None)
+        self.cr = sc.CsvRecorder(os.path.join(RUN_DIR, "cracks.csv"), CRACK_COLUMNS,
+                                 keep_rows=st.crack_rows if resumed else None)
+        self.limits = divergence_limits(spec, st)
+        self.servo = Servo(st, self.target, float(num["servo_gain"]),
+                           float(num["servo_max_velocity"]), self.every["servo_interval_steps"],
+                           ki=float(num["servo_integral_gain"]))
+        self.t_start = time.time() - st.wall_time_s
+
+    def wall(self):
+        self.st.wall_time_s = time.time() - self.t_start
+
+    def counts(self):
+        return self.tracker.state()["counts"] if self.tracker is not None else [0, 0]
+
+    def track_cracks(self, d, phase):
+        new = self.tracker.check()
+        if new:
+            for row in sc.crack_rows(new, {"time_s": O.time, "shear_disp_mm": 1e3 * d, "phase": phase}):
+                self.cr.add(row)
+            self.st.crack_rows = self.cr.n
+
+    def checkpoint(self, d=0.0, phase="shear"):
+        """Save scene + side-car; the bond set is brought up to date first so that it is exact."""
+        if self.tracker is not None:
+            self.track_cracks(d, phase)
+            self.st.tracker = self.tracker.state()
+        sc.save_checkpoint(RUN_DIR, self.st.to_json())
+        self.st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
+
+    def patch(self):
+        if self.patcher is not None:
+            self.st.n_patched += self.patcher.patch_all()
+
+    def after_step(self, step, d, phase):
+        """Crack tracking, soil-block patching and divergence checks at their intervals."""
+        st, every, cost = self.st, self.every, self.st.control_time_s
+        if self.tracker is not None and step % every["crack_interval_steps"] == 0:
+            t0 = time.time()
+            self.track_cracks(d, phase)
+            cost["tracker"] += time.time() - t0
+        if self.patcher is not None and step % every["patch_interval_steps"] == 0:
+            t0 = time.time()
+            self.patch()
+            cost["patcher"] += time.time() - t0
+        if step % every["check_interval_steps"] == 0:
+            t0 = time.time()
+            why = sc.check_divergence(self.limits)
+            cost["checks"] += time.time() - t0
+            if why:
+                self.wall()
+                if self.tracker is not None:
+                    st.tracker = self.tracker.state()
+                diverge(self.spec, st, why)
+
+    def close(self):
+        self.ts.close()
+        self.cr.close()
 
 
+# --------------------------------------------------------------------------- phases
+def consolidate(spec, st, c, resumed):
+    """Servo the top plate to sigma_n at rest; then start the shear (upper ring velocity)."""
+    num = spec["numerics"]
+    if not resumed:
+        c.checkpoint(0.0, "consolidation")  # a divergence always leaves a checkpoint
+    max_steps = int(num["max_consolidation_steps"])
+    cu = float(num["consolidation_unbalanced"])
+    tol = float(num["stress_tolerance"])
+    R = st.box["R"]
+    area0 = math.pi * R * R
+    target, every = c.target, c.every
+    ok_count = 0
+    book = sc.EnergyBook([st.box["top"]]) if num["energy_check"] else None
+    while st.consolidation_steps < max_steps:
+        O.step()
+        if book is not None:
+            book.step()
+        st.consolidation_steps += 1
+        k = st.consolidation_steps
+        if k % every["servo_interval_steps"] == 0:
+            c.servo.update(area0)
+        c.after_step(k, 0.0, "consolidation")
+        if k % every["check_interval_steps"] == 0:
+            sig = O.forces.f(st.box["top"])[2] / area0
+            err = abs(sig - target) / target
+            unb = utils.unbalancedForce()
+            ok_count = ok_count + 1 if (err < 0.5 * tol and unb < cu) else 0
+            if k % (10 * every["check_interval_steps"]) == 0:
+                sc.progress(0.1 * min(1.0, max(sig, 0.0) / target),
+                            "consolidation step %d sigma %.1f kPa unbalanced %.3g" % (k, sig / 1e3, unb))
+            if ok_count >= 3:
+                break
+    else:
+        st.warnings.append("consolidation stopped at max_consolidation_steps = %d before "
+                           "balance (unbalanced force %.3g)" % (max_steps, utils.unbalancedForce()))
+    if book is not None:
+        st.energy_consolidation = book.balance()
+        O.trackEnergy = False
+    c.patch()
+    # start of shear
+    st.phase = "shear"
+    st.x_upper0 = O.bodies[st.box["upper"][0]].state.pos[0]
+    st.z_top0 = plate_z(st)
+    st.H = st.z_top0 - st.box["z0"]
+    mat = "soil" if c.has_soil else ("clump" if st.clump_ids else "block")
+    st.rho = float(spec["materials"][mat]["density"])
+    v = float(num["shear_velocity"])
+    st.I_nominal = v / st.H * st.d_mean * math.sqrt(st.rho / target)
+    for b in O.bodies:
+        b.state.refOri = b.state.ori
+    for i in st.box["upper"]:
+        O.bodies[i].state.vel = (v, 0, 0)
+    c.wall()
+    c.checkpoint(0.0, "consolidation")
+
+
+def record(spec, st, c, d, v):
+    """One ``timeseries.csv`` row at shear displacement ``d``; servo-band bookkeeping."""
+    tol = float(spec["numerics"]["stress_tolerance"])
+    m = measure(st, d)
+    c.wall()
+    unb = utils.unbalancedForce()
+    I = v / st.H * st.d_mean * math.sqrt(st.rho / max(m["sigma"], 1e-9))
+    counts = c.counts()
+    c.ts.add({"time_s": O.time, "step": O.iter, "shear_disp_mm": 1e3 * d,
+              "vertical_disp_mm": 1e3 * (plate_z(st) - st.z_top0),
+              "shear_stress_kpa": m["tau"] / 1e3, "normal_stress_kpa": m["sigma"] / 1e3,
+              "cracks_tensile": counts[0], "cracks_shear": counts[1],
+              "unbalanced_force": unb, "inertial_number": I,
+              "coordination": utils.avgNumInteractions(), "shear_force_kn": m["T"] / 1e3,
+              "shear_force_lower_kn": m["T_lower"] / 1e3, "normal_force_kn": m["N"] / 1e3,
+              "area_mm2": 1e6 * m["area"], "kinetic_energy_j": utils.kineticEnergy(),
+              "floor_force_kn": O.forces.f(st.box["floor"])[2] / 1e3})
+    st.ts_rows = c.ts.n
+    if d > 0:
+        st.stats_unb.append(unb)
+        st.stats_I.append(I)
+        if abs(m["sigma"] - c.target) > tol * c.target:
+            st.servo_band_violations += 1
+    return m
+
+
+def shear(spec, st, c):
+    """Move the upper ring to ``numerics.shear_displacement``, recording and checkpointing."""
+    num, out = spec["numerics"], spec["output"]
+    D = float(num["shear_displacement"])
+    rec = float(num["record_interval"])
+    snaps = sorted(float(s) for s in out["rotation_snapshots_mm"])
+    v = float(num["shear_velocity"])
+    ckpt_s = 60.0 * float(out["checkpoint_minutes"])
+    ckpt_mm = out["checkpoint_interval_mm"]
+    R = st.box["R"]
+    t_shear0 = time.time() - st.shear_wall_s
+    t_ckpt = time.time()
+    steps_total = max(1, int(math.ceil(D / (v * O.dt))))
+    while True:
+        d = shear_disp(st)
+        if d >= st.next_record - 1e-12 or d >= D:
+            m = record(spec, st, c, d, v)
+            st.next_record = (math.floor(d / rec + 1e-9) + 1) * rec
+            sc.progress(0.1 + 0.9 * min(1.0, d / D), "shear %.2f/%.2f mm tau %.1f kPa sigma %.1f kPa"
+                        % (1e3 * d, 1e3 * D, m["tau"] / 1e3, m["sigma"] / 1e3))
+            if d >= D:
+                break
+            if ckpt_mm and (st.next_checkpoint_d is None or d >= st.next_checkpoint_d):
+                if st.next_checkpoint_d is not None:
+                    st.shear_wall_s = time.time() - t_shear0
+                    c.checkpoint(d)
+                st.next_checkpoint_d = (math.floor(1e3 * d / float(ckpt_mm) + 1e-9) + 1) * float(ckpt_mm) / 1e3
+        while st.next_snapshot < len(snaps) and 1e3 * d >= snaps[st.next_snapshot] - 1e-9:
+            rotation_snapshot(st, snaps[st.next_snapshot])
+            if out["vtk"]:
+                vtk_snapshot("%07.2fmm" % snaps[st.next_snapshot])
+            st.next_snapshot += 1
+        O.step()
+        st.shear_steps += 1
+        k = st.shear_steps
+        if k % c.every["servo_interval_steps"] == 0:
+            c.servo.update(sc.overlap_area(R, shear_disp(st)))
+        c.after_step(k, d, "shear")
+        if k % 200 == 0 and time.time() - t_ckpt > ckpt_s:
+            st.shear_wall_s = time.time() - t_shear0
+            c.wall()
+            c.checkpoint(d)
+            t_ckpt = time.time()
+        if k > 3 * steps_total + 1000:
+            st.warnings.append("shear stopped after %d steps without reaching %.2f mm" % (k, 1e3 * D))
+            break
+    st.shear_wall_s = time.time() - t_shear0
+
+
+def finish(spec, st, c):
+    """Last crack check, quasi-static and servo checks, benchmark loops; ``summary.json``."""
+    num, out = spec["numerics"], spec["output"]
+    if out["vtk"]:
+        vtk_snapshot("end")
+    if c.tracker is not None:
+        c.track_cracks(shear_disp(st), "shear")
+        st.tracker = c.tracker.state()
+    max_I = float(num["max_inertial_number"])
+    max_unb = float(num["max_unbalanced_force"])
+    if st.stats_unb:
+        med = float(np.median(st.stats_unb))
+        if med > max_unb:
+            st.warnings.append("quasi-static check: median unbalanced force during shear %.3g "
+                               "> %.3g; lower the shear velocity" % (med, max_unb))
+        if max(st.stats_I) > max_I:
+            st.warnings.append("quasi-static check: inertial number reached %.3g > %.3g; "
+                               "lower the shear velocity" % (max(st.stats_I), max_I))
+    if st.servo_band_violations:
+        st.warnings.append("normal stress outside +-%.0f %% at %d of %d records"
+                           % (100 * float(num["stress_tolerance"]), st.servo_band_violations,
+                              len(st.stats_unb)))
+    c.close()
+    extra = {}
+    bare = int(num["bare_loop_steps"])
+    if bare > 0:  # benchmark: the same scene stepped without any of our control code
+        t0 = time.time()
+        for _ in range(bare):
+            O.step()
+        extra["bare_loop_particle_steps_per_s"] = st.n_balls * bare / (time.time() - t0)
+        t0 = time.time()
+        O.run(bare, True)  # YADE's own loop (its thread), no Python at all
+        extra["bare_orun_particle_steps_per_s"] = st.n_balls * bare / (time.time() - t0)
+    c.wall()
+    return summary(spec, st, "ok", extra)
+
+
+# --------------------------------------------------------------------------- outputs
 def summary(spec, st, status, extra=None):
+    """Write ``summary.json`` (the contract's keys and the run's diagnostics)."""
     ts = os.path.join(RUN_DIR, "timeseries.csv")
-    peak, dpk = float("nan"), float("nan")
+    peak = {"shear_stress_kpa": float("nan"), "shear_disp_mm": float("nan"), "at_end": False}
     if os.path.isfile(ts):
         try:
-            arr = np.genfromtxt(ts, delimiter=",", names=True)
-            arr = np.atleast_1d(arr)
+            arr = np.atleast_1d(np.genfromtxt(ts, delimiter=",", names=True))
             if arr.size and "shear_stress_kpa" in arr.dtype.names:
-                tau = arr["shear_stress_kpa"]
-                ok = np.isfinite(tau)
-                if np.any(ok):
-                    k = int(np.flatnonzero(ok)[np.argmax(tau[ok])])
-                    peak, dpk = float(tau[k]), float(arr["shear_disp_mm"][k])
+                peak = peak_of(arr["shear_disp_mm"], arr["shear_stress_kpa"],
+                               1e3 * float(spec["numerics"]["shear_displacement"]))
         except ValueError:
             pass
     num = spec["numerics"]
-    tr = st.get("tracker") or {"counts": [0, 0]}
+    tr = st.tracker or {"counts": [0, 0]}
     n_clumps_end = sum(1 for b in O.bodies if b is not None and b.isClump)
     out = {
         "status": status, "test": "dst", "variant": spec["variant"],
         "normal_stress_kpa": float(spec["normal_stress_pa"]) / 1e3,
-        "peak_shear_stress_kpa": peak, "shear_disp_at_peak_mm": dpk,
-        "n_balls": st["n_balls"], "n_bonds": st["n_bonds"],
-        "n_clumps": st["n_clumps_start"], "n_clumps_end": n_clumps_end,
+        "peak_shear_stress_kpa": peak["shear_stress_kpa"],
+        "shear_disp_at_peak_mm": peak["shear_disp_mm"], "peak_at_end": peak["at_end"],
+        "n_balls": st.n_balls, "n_bonds": st.n_bonds,
+        "n_clumps": len(st.clump_ids), "n_clumps_end": n_clumps_end,
         "cracks_tensile": int(tr["counts"][0]), "cracks_shear": int(tr["counts"][1]),
-        "steps": int(O.iter), "consolidation_steps": st["consolidation_steps"],
-        "shear_steps": st["shear_steps"], "wall_time_s": round(st["wall_time_s"], 2),
-        "shear_wall_time_s": round(st["shear_wall_s"], 2),
-        "particle_steps_per_s": (st["n_balls"] * st["shear_steps"] / st["shear_wall_s"]
-                                 if st["shear_wall_s"] > 0 else None),
-        "timestep_s": O.dt, "critical_timestep_s": st["dt_crit"],
+        "steps": int(O.iter), "consolidation_steps": st.consolidation_steps,
+        "shear_steps": st.shear_steps, "wall_time_s": round(st.wall_time_s, 2),
+        "shear_wall_time_s": round(st.shear_wall_s, 2),
+        "particle_steps_per_s": (st.n_balls * st.shear_steps / st.shear_wall_s
+                                 if st.shear_wall_s > 0 else None),
+        "timestep_s": O.dt, "critical_timestep_s": st.dt_crit,
+        "density_scaling": dict(spec["density_scaling"], **(
+            density_scaling_stats() if spec["density_scaling"]["enabled"] else {})),
         "shear_velocity_m_s": float(num["shear_velocity"]),
-        "inertial_number_target": float(num.get("inertial_number", float("nan"))),
-        "inertial_number": st.get("I_nominal"),
-        "inertial_number_max": max(st["stats"]["I"]) if st["stats"]["I"] else None,
-        "unbalanced_force_median_shear": (float(np.median(st["stats"]["unb"]))
-                                          if st["stats"]["unb"] else None),
-        "sample_height_mm": 1e3 * st.get("H", float("nan")),
-        "soil_block_contacts_patched": st.get("n_patched", 0),
+        "inertial_number_target": float(num["inertial_number"]),
+        "inertial_number": st.I_nominal,
+        "inertial_number_max": max(st.stats_I) if st.stats_I else None,
+        "unbalanced_force_median_shear": float(np.median(st.stats_unb)) if st.stats_unb else None,
+        "sample_height_mm": 1e3 * st.H,
+        "soil_block_contacts_patched": st.n_patched,
         "threads": int(os.environ.get("OMP_NUM_THREADS", "0") or 0),
-        "last_checkpoint": st.get("last_checkpoint"), "warnings": st["warnings"],
-        "resumed": st.get("resumed", 0),
-        "control_time_s": {k: round(v, 3) for k, v in st.get("control_time_s", {}).items()},
+        "last_checkpoint": st.last_checkpoint, "warnings": st.warnings,
+        "resumed": st.resumed,
+        "control_time_s": {k: round(v, 3) for k, v in st.control_time_s.items()},
     }
-    if st.get("energy_consolidation"):
-        out["energy_consolidation"] = st["energy_consolidation"]
+    if st.energy_consolidation:
+        out["energy_consolidation"] = st.energy_consolidation
     if extra:
         out.update(extra)
     sc.write_json(os.path.join(RUN_DIR, "summary.json"), out)
     return out
 
 
+def density_scaling_stats():
+    """Smallest and median ``state.densityScaling`` of the balls (1 = unscaled; 1/x = x times
+    the inertia)."""
+    vals = [b.state.densityScaling for b in O.bodies
+            if b is not None and b.dynamic and not b.isClumpMember]
+    if not vals:
+        return {"scaling_min": None, "scaling_median": None}
+    return {"scaling_min": float(min(vals)), "scaling_median": float(np.median(vals))}
+
+
 def diverge(spec, st, reason):
-    st["warnings"].append("diverged: " + reason)
+    st.warnings.append("diverged: " + reason)
     summary(spec, st, "diverged", {"reason": reason, "error": "simulation diverged at step %d (t = %.4g s): %s; "
                                             "reduce numerics.timestep_safety" % (O.iter, O.time, reason)})
     print("srmyade: DIVERGED: %s" % reason)
     sys.stdout.flush()
-    os._exit(sc.DIVERGED_EXIT_CODE)
+    os._exit(EXIT_DIVERGED)
 
 
-# --------------------------------------------------------------------------- main loop
-def run(spec, st, resumed):
-    num = spec["numerics"]
-    out = spec.get("output", {})
-    target = float(spec["normal_stress_pa"])
-    every = {k: max(1, int(num[k])) for k in ("servo_interval_steps", "crack_interval_steps",
-                                             "patch_interval_steps", "check_interval_steps")}
-    owner_body = sc.owner_lookup(st["ball_ids"], np.array(st["owner"]), len(O.bodies))
-    radius_body = np.zeros(len(O.bodies))
-    for bid in st["ball_ids"]:
-        radius_body[bid] = O.bodies[bid].shape.radius
-    has_soil = any(o == sc.SOIL for o in st["owner"])
-    has_block = any(o >= 0 for o in st["owner"])
-    patcher = sc.SoilBlockPatcher(spec, owner_body, radius_body) if has_soil and has_block else None
-    tracker = None
-    if st["bond_pairs"]:
-        if resumed and st.get("tracker"):
-            tracker = sc.BondTracker.restore(st["bond_pairs"], st["tracker"]["alive"],
-                                             st["tracker"]["counts"], owner_body)
-        else:
-            tracker = sc.BondTracker(st["bond_pairs"], owner_body)
-    keep = resumed
-    ts = sc.CsvRecorder(os.path.join(RUN_DIR, "timeseries.csv"), TS_COLUMNS,
-                        keep_rows=st["ts_rows"] if keep else None)
-    cr = sc.CsvRecorder(os.path.join(RUN_DIR, "cracks.csv"), CRACK_COLUMNS,
-                        keep_rows=st["crack_rows"] if keep else None)
-    limits = divergence_limits(spec, st)
-    servo = Servo(st, target, float(num["servo_gain"]), float(num["servo_max_velocity"]),
-                  every["servo_interval_steps"], ki=float(num.get("servo_integral_gain", 0.05)))
-    tol = float(num["stress_tolerance"])
-    ckpt_s = 60.0 * float(out.get("checkpoint_minutes", 10.0))
-    ckpt_mm = out.get("checkpoint_interval_mm")
-    t_start = time.time() - st["wall_time_s"]
-    t_ckpt = time.time()
-    R = st["box"]["R"]
-
-    def wall():
-        st["wall_time_s"] = time.time() - t_start
-
-    cost = st.setdefault("control_time_s", {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
-
-    def common(step, d, phase):
-        if tracker is not None and step % every["crack_interval_steps"] == 0:
-            t0 = time.time()
-            track_cracks(st, tracker, cr, d, phase)
-            cost["tracker"] += time.time() - t0
-        if patcher is not None and step % every["patch_interval_steps"] == 0:
-            t0 = time.time()
-            st["n_patched"] = st.get("n_patched", 0) + patcher.patch_all()
-            cost["patcher"] += time.time() - t0
-        if step % every["check_interval_steps"] == 0:
-            t0 = time.time()
-            why = sc.check_divergence(limits)
-            cost["checks"] += time.time() - t0
-            if why:
-                wall()
-                if tracker is not None:
-                    st["tracker"] = tracker.state()
-                diverge(spec, st, why)
-
-    # ---- consolidation
-    if st["phase"] == "consolidation" and not resumed:
-        checkpoint(st, tracker, cr, 0.0, "consolidation")  # a divergence always leaves a checkpoint
-    if st["phase"] == "consolidation":
-        max_steps = int(num["max_consolidation_steps"])
-        cu = float(num["consolidation_unbalanced"])
-        area0 = math.pi * R * R
-        ok_count = 0
-        book = sc.EnergyBook([st["box"]["top"]]) if num.get("energy_check") else None
-        while st["consolidation_steps"] < max_steps:
-            O.step()
-            if book is not None:
-                book.step()
-            st["consolidation_steps"] += 1
-            k = st["consolidation_steps"]
-            if k % every["servo_interval_steps"] == 0:
-                sig = servo.update(area0)
-            common(k, 0.0, "consolidation")
-            if k % every["check_interval_steps"] == 0:
-                sig = O.forces.f(st["box"]["top"])[2] / area0
-                err = abs(sig - target) / target
-                unb = utils.unbalancedForce()
-                ok_count = ok_count + 1 if (err < 0.5 * tol and unb < cu) else 0
-                if k % (10 * every["check_interval_steps"]) == 0:
-                    sc.progress(0.1 * min(1.0, max(sig, 0.0) / target),
-                                "consolidation step %d sigma %.1f kPa unbalanced %.3g" % (k, sig / 1e3, unb))
-                if ok_count >= 3:
-                    break
-        else:
-            st["warnings"].append("consolidation stopped at max_consolidation_steps = %d before "
-                                  "balance (unbalanced force %.3g)" % (max_steps, utils.unbalancedForce()))
-        if book is not None:
-            st["energy_consolidation"] = book.balance()
-            O.trackEnergy = False
-        if patcher is not None:
-            st["n_patched"] = st.get("n_patched", 0) + patcher.patch_all()
-        # start of shear
-        st["phase"] = "shear"
-        st["x_upper0"] = O.bodies[st["box"]["upper"][0]].state.pos[0]
-        st["z_top0"] = plate_z(st)
-        st["H"] = st["z_top0"] - st["box"]["z0"]
-        rho = float(spec["materials"]["soil" if has_soil else ("clump" if st["clump_ids"] else "block")]["density"])
-        st["rho"] = rho
-        v = float(num["shear_velocity"])
-        st["I_nominal"] = v / st["H"] * st["d_mean"] * math.sqrt(rho / target)
-        for b in O.bodies:
-            b.state.refOri = b.state.ori
-        for i in st["box"]["upper"]:
-            O.bodies[i].state.vel = (v, 0, 0)
-        wall()
-        checkpoint(st, tracker, cr, 0.0, "consolidation")
-        t_ckpt = time.time()
-
-    # ---- shear
-    D = float(num["shear_displacement"])
-    rec = float(num["record_interval"])
-    snaps = sorted(float(s) for s in out.get("rotation_snapshots_mm", []))
-    v = float(num["shear_velocity"])
-    max_I = float(num.get("max_inertial_number", 1e-2))
-    max_unb = float(num.get("max_unbalanced_force", 0.1))
-    t_shear0 = time.time() - st["shear_wall_s"]
-    steps_total = max(1, int(math.ceil(D / (v * O.dt))))
-    band_viol = st.get("servo_band_violations", 0)
-    while True:
-        d = shear_disp(st)
-        if d >= st["next_record"] - 1e-12 or d >= D:
-            m = measure(st, d)
-            wall()
-            unb = utils.unbalancedForce()
-            I = v / st["H"] * st["d_mean"] * math.sqrt(st["rho"] / max(m["sigma"], 1e-9))
-            counts = tracker.state()["counts"] if tracker is not None else [0, 0]
-            ts.add({"time_s": O.time, "step": O.iter, "shear_disp_mm": 1e3 * d,
-                    "vertical_disp_mm": 1e3 * (plate_z(st) - st["z_top0"]),
-                    "shear_stress_kpa": m["tau"] / 1e3, "normal_stress_kpa": m["sigma"] / 1e3,
-                    "cracks_tensile": counts[0], "cracks_shear": counts[1],
-                    "unbalanced_force": unb, "inertial_number": I,
-                    "coordination": utils.avgNumInteractions(), "shear_force_kn": m["T"] / 1e3,
-                    "shear_force_lower_kn": m["T_lower"] / 1e3, "normal_force_kn": m["N"] / 1e3,
-                    "area_mm2": 1e6 * m["area"], "kinetic_energy_j": utils.kineticEnergy()})
-            st["ts_rows"] = ts.n
-            if d > 0:
-                st["stats"]["unb"].append(unb)
-                st["stats"]["I"].append(I)
-                if abs(m["sigma"] - target) > tol * target:
-                    band_viol += 1
-                    st["servo_band_violations"] = band_viol
-            st["next_record"] = (math.floor(d / rec + 1e-9) + 1) * rec
-            sc.progress(0.1 + 0.9 * min(1.0, d / D), "shear %.2f/%.2f mm tau %.1f kPa sigma %.1f kPa"
-                        % (1e3 * d, 1e3 * D, m["tau"] / 1e3, m["sigma"] / 1e3))
-            if d >= D:
-                break
-            if ckpt_mm and (st["next_checkpoint_d"] is None or d >= st["next_checkpoint_d"]):
-                if st["next_checkpoint_d"] is not None:
-                    st["shear_wall_s"] = time.time() - t_shear0
-                    checkpoint(st, tracker, cr, d)
-                st["next_checkpoint_d"] = (math.floor(1e3 * d / float(ckpt_mm) + 1e-9) + 1) * float(ckpt_mm) / 1e3
-        while st["next_snapshot"] < len(snaps) and 1e3 * d >= snaps[st["next_snapshot"]] - 1e-9:
-            rotation_snapshot(st, snaps[st["next_snapshot"]])
-            if out.get("vtk"):
-                vtk_snapshot("%07.2fmm" % snaps[st["next_snapshot"]])
-            st["next_snapshot"] += 1
-        O.step()
-        st["shear_steps"] += 1
-        k = st["shear_steps"]
-        if k % every["servo_interval_steps"] == 0:
-            servo.update(sc.overlap_area(R, shear_disp(st)))
-        common(k, d, "shear")
-        if k % 200 == 0 and time.time() - t_ckpt > ckpt_s:
-            st["shear_wall_s"] = time.time() - t_shear0
-            wall()
-            checkpoint(st, tracker, cr, d)
-            t_ckpt = time.time()
-        if k > 3 * steps_total + 1000:
-            st["warnings"].append("shear stopped after %d steps without reaching %.2f mm" % (k, 1e3 * D))
-            break
-    st["shear_wall_s"] = time.time() - t_shear0
-    if out.get("vtk"):
-        vtk_snapshot("end")
-    if tracker is not None:
-        track_cracks(st, tracker, cr, shear_disp(st), "shear")
-        st["tracker"] = tracker.state()
-    if st["stats"]["unb"]:
-        med = float(np.median(st["stats"]["unb"]))
-        if med > max_unb:
-            st["warnings"].append("quasi-static check: median unbalanced force during shear %.3g "
-                                  "> %.3g; lower the shear velocity" % (med, max_unb))
-        if max(st["stats"]["I"]) > max_I:
-            st["warnings"].append("quasi-static check: inertial number reached %.3g > %.3g; "
-                                  "lower the shear velocity" % (max(st["stats"]["I"]), max_I))
-    if band_viol:
-        st["warnings"].append("normal stress outside +-%.0f %% at %d of %d records"
-                              % (100 * tol, band_viol, len(st["stats"]["unb"])))
-    ts.close()
-    cr.close()
-    extra = {}
-    bare = int(num.get("bare_loop_steps", 0))
-    if bare > 0:  # benchmark: the same scene stepped without any of our control code
-        t0 = time.time()
-        for _ in range(bare):
-            O.step()
-        extra["bare_loop_particle_steps_per_s"] = st["n_balls"] * bare / (time.time() - t0)
-        t0 = time.time()
-        O.run(bare, True)  # YADE's own loop (its thread), no Python at all
-        extra["bare_orun_particle_steps_per_s"] = st["n_balls"] * bare / (time.time() - t0)
-    wall()
-    return summary(spec, st, "ok", extra)
-
-
+# --------------------------------------------------------------------------- main
 def main():
     resumed = "--resume" in sys.argv[1:]
     try:
         spec = sc.read_spec(RUN_DIR)
         if resumed:
-            st = sc.load_checkpoint(RUN_DIR)
-            st["resumed"] = int(st.get("resumed", 0)) + 1
+            side = sc.load_checkpoint(RUN_DIR)
             for k in ("scene", "iter", "time", "saved_utc"):
-                st.pop(k, None)
+                side.pop(k, None)
+            st = DstState.from_json(side)
+            st.resumed += 1
         else:
             st = build_scene(spec)
     except sc.SpecError as exc:
         print("srmyade: error: %s" % exc)
         sys.stdout.flush()
-        os._exit(2)
+        os._exit(EXIT_BAD_RUN_DIR)
     sc.progress(0.0, "variant %s, %d balls, %d bonds, dt %.3g s%s" % (
-        spec["variant"], st["n_balls"], st["n_bonds"], O.dt, " (resumed)" if resumed else ""))
-    res = run(spec, st, resumed)
-    sc.progress(1.0, "done: peak %.1f kPa at %.2f mm" % (res["peak_shear_stress_kpa"] or float("nan"),
-                                                        res["shear_disp_at_peak_mm"] or float("nan")))
+        spec["variant"], st.n_balls, st.n_bonds, O.dt, " (resumed)" if resumed else ""))
+    c = Controls(spec, st, resumed)
+    if st.phase == "consolidation":
+        consolidate(spec, st, c, resumed)
+    shear(spec, st, c)
+    res = finish(spec, st, c)
+    sc.progress(1.0, "done: peak %.1f kPa at %.2f mm%s" % (
+        res["peak_shear_stress_kpa"], res["shear_disp_at_peak_mm"],
+        " (still rising at the end)" if res["peak_at_end"] else ""))
     sys.stdout.flush()
     os._exit(0)
 

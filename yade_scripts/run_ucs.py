@@ -31,7 +31,7 @@ CRACK_COLUMNS = ["time_s", "x_mm", "y_mm", "z_mm", "type", "axial_disp_mm", "blo
 
 def build(spec):
     """Balls and bonds of the block, two walls, engines; return the state dict."""
-    s = sc.load_variant(os.path.join(RUN_DIR, spec.get("sample", "sample.npz")), spec["variant"])
+    s = sc.load_variant(os.path.join(RUN_DIR, spec["sample"]), spec["variant"])
     k = int(spec["block"])
     sel = np.flatnonzero(s["owner"] == k)
     if not len(sel):
@@ -54,8 +54,7 @@ def build(spec):
     for i in (floor, top):
         O.bodies[i].state.blockedDOFs = "xyzXYZ"
     O.engines = sc.make_engines(spec, with_facets=False)
-    dt_crit = sc.critical_timestep(dict(block, owner=np.zeros(len(sel), int)),
-                                   dict(spec, variant="ucs"))
+    dt_crit = sc.critical_timestep(rad, np.zeros(len(sel), int), spec["materials"], spec["variant"])
     O.dt = float(spec["numerics"]["timestep_safety"]) * dt_crit
     pairs = sc.make_bonds(bonds, balls["ball_ids"], spec) if len(bonds) else []
     return {"ball_ids": [int(i) for i in balls["ball_ids"]], "floor": floor, "top": top,
@@ -66,14 +65,14 @@ def build(spec):
 def main():
     try:
         spec = sc.read_spec(RUN_DIR)
-        if spec.get("test") != "ucs":
+        if spec["test"] != "ucs":
             raise sc.SpecError("spec.json test = %r: run_ucs.py needs a ucs run directory "
-                               "(`srmyade run ucs`)" % spec.get("test"))
+                               "(`srmyade run ucs`)" % spec["test"])
         st = build(spec)
     except sc.SpecError as exc:
         print("srmyade: error: %s" % exc)
         sys.stdout.flush()
-        os._exit(2)
+        os._exit(sc.contract.EXIT_BAD_RUN_DIR)
     num = spec["numerics"]
     t0 = time.time()
     owner_body = sc.owner_lookup(st["ball_ids"], np.full(st["n_balls"], int(spec["block"])), len(O.bodies))

@@ -30,41 +30,34 @@ import sys
 import time
 
 import numpy as np
-
-from yade import O, utils  # noqa: F401  (O is the YADE Omega singleton)
 import yade
+from yade import O, utils  # noqa: F401  (O is the YADE Omega singleton)
 
-SOIL = -1
-VARIANTS = ("fractured", "intact", "unbreakable", "soil")
-DIVERGED_EXIT_CODE = 3
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import srm_contract as contract  # noqa: E402  (copied beside this file into every run directory)
+from srm_contract import SOIL, VARIANTS, SpecError, critical_timestep  # noqa: E402,F401
 
-
-class SpecError(Exception):
-    """A run directory is incomplete or inconsistent; the message names the fix."""
+DIVERGED_EXIT_CODE = contract.EXIT_DIVERGED
 
 
 # --------------------------------------------------------------------------- spec and sample
-def read_spec(run_dir="."):
-    """Read and check ``spec.json`` of a run directory.
+def read_spec(run_dir=".", name="spec.json"):
+    """Read ``spec.json`` of a run directory and check it against the contract's schema.
 
     Raises
     ------
     SpecError
-        Missing file, unknown variant, non-positive normal stress, missing sample.
+        Missing file, a key missing or unknown (:func:`srm_contract.check_spec`), unknown
+        variant, non-positive normal stress, missing sample.
     """
-    path = os.path.join(run_dir, "spec.json")
+    path = os.path.join(run_dir, name)
     if not os.path.isfile(path):
         raise SpecError("%s not found: export the run directory with `srmyade run dst ... --no-run`"
                         % path)
     with open(path) as fh:
         spec = json.load(fh)
-    variant = spec.get("variant")
-    if variant not in VARIANTS:
-        raise SpecError("spec.json variant = %r: must be one of %s" % (variant, ", ".join(VARIANTS)))
-    if spec.get("test", "dst") == "dst" and not float(spec.get("normal_stress_pa", 0)) > 0:
-        raise SpecError("spec.json normal_stress_pa = %r: must be > 0 (Pa)"
-                        % spec.get("normal_stress_pa"))
-    sample = os.path.join(run_dir, spec.get("sample", "sample.npz"))
+    contract.check_spec(spec)
+    sample = os.path.join(run_dir, spec["sample"])
     if not os.path.isfile(sample):
         raise SpecError("sample file %s not found: copy the sample.npz of the sample directory "
                         "into the run directory or re-export it" % sample)
@@ -72,78 +65,9 @@ def read_spec(run_dir="."):
 
 
 def load_variant(path, variant):
-    """Ball set of one variant from ``sample.npz``.
-
-    Parameters
-    ----------
-    path : str
-        ``sample.npz``.
-    variant : str
-        ``fractured`` (void balls dropped, ``bonds``), ``intact`` (all balls, ``bonds_intact``),
-        ``unbreakable`` (void balls dropped, one clump per block, no bonds), ``soil``
-        (only owner -1 balls).
-
-    Returns
-    -------
-    dict
-        ``pos (n,3)``, ``radius (n)``, ``owner (n)``, ``bonds (m,2)`` re-indexed into the kept
-        balls (only pairs inside one block), ``dropped_bonds`` (pairs across blocks or with
-        soil that were removed), ``index (n)`` (row in the file), and the box scalars.
-    """
-    d = np.load(path, allow_pickle=False)
-    need = ("ball_pos", "ball_radius", "ball_owner", "box_diameter", "box_height",
-            "box_split_z", "box_floor_z")
-    miss = [k for k in need if k not in d.files]
-    if miss:
-        raise SpecError("%s lacks arrays %s; rebuild the sample with `srmyade build`"
-                        % (path, ", ".join(miss)))
-    pos = np.asarray(d["ball_pos"], float)
-    rad = np.asarray(d["ball_radius"], float)
-    own = np.asarray(d["ball_owner"], int)
-    n = len(rad)
-    if pos.shape != (n, 3) or own.shape != (n,):
-        raise SpecError("%s: ball_pos, ball_radius and ball_owner disagree in length" % path)
-    if not (np.all(np.isfinite(pos)) and np.all(rad > 0)):
-        raise SpecError("%s: ball positions must be finite and radii > 0" % path)
-    void = np.asarray(d["ball_in_void"], bool) if "ball_in_void" in d.files else np.zeros(n, bool)
-    if variant == "soil":
-        keep = own == SOIL
-        pairs = np.zeros((0, 2), int)
-    elif variant == "intact":
-        keep = np.ones(n, bool)
-        key = "bonds_intact" if "bonds_intact" in d.files else "bonds"
-        pairs = np.asarray(d[key], int).reshape(-1, 2)
-    elif variant == "fractured":
-        keep = ~void
-        pairs = np.asarray(d["bonds"], int).reshape(-1, 2) if "bonds" in d.files else np.zeros((0, 2), int)
-    elif variant == "unbreakable":
-        keep = ~void
-        pairs = np.zeros((0, 2), int)
-    else:
-        raise SpecError("unknown variant %r: must be one of %s" % (variant, ", ".join(VARIANTS)))
-    if len(pairs) and (pairs.min() < 0 or pairs.max() >= n):
-        raise SpecError("%s: bond indices outside 0..%d" % (path, n - 1))
-    if len(pairs):
-        ok = keep[pairs[:, 0]] & keep[pairs[:, 1]]
-        if not np.all(ok):
-            raise SpecError("%s: %d bonds of variant %s reference balls that the variant drops "
-                            "(ball_in_void); rebuild the sample" % (path, int((~ok).sum()), variant))
-        same = (own[pairs[:, 0]] == own[pairs[:, 1]]) & (own[pairs[:, 0]] >= 0)
-        same &= pairs[:, 0] != pairs[:, 1]
-    else:
-        same = np.zeros(0, bool)
-    index = np.flatnonzero(keep)
-    new = -np.ones(n, int)
-    new[index] = np.arange(len(index))
-    bonds = new[pairs[same]] if len(pairs) else np.zeros((0, 2), int)
-    if len(bonds):  # unique unordered pairs
-        bonds = np.unique(np.sort(bonds, axis=1), axis=0)
-    return {
-        "pos": pos[index], "radius": rad[index], "owner": own[index], "bonds": bonds,
-        "dropped_bonds": int(len(pairs) - int(same.sum())), "index": index,
-        "box_diameter": float(d["box_diameter"]), "box_height": float(d["box_height"]),
-        "box_split_z": float(d["box_split_z"]), "box_floor_z": float(d["box_floor_z"]),
-    }
+    """Ball set of one variant from ``sample.npz`` (:func:`srm_contract.select_variant`)."""
+    with np.load(path, allow_pickle=False) as d:
+        return contract.select_variant(d, variant, path)
 
 
 # --------------------------------------------------------------------------- materials
@@ -151,11 +75,11 @@ def _cohfrict(m, cohesive):
     return yade.wrapper.CohFrictMat(
         young=float(m["young"]), poisson=float(m["poisson"]), density=float(m["density"]),
         frictionAngle=float(m["friction_angle"]), isCohesive=bool(cohesive),
-        normalCohesion=float(m.get("normal_cohesion", 0.0)),
-        shearCohesion=float(m.get("shear_cohesion", 0.0)),
-        momentRotationLaw=True, etaRoll=float(m.get("eta_roll", 0.0)),
-        alphaKr=float(m.get("alpha_kr", 0.25)), alphaKtw=0.0, etaTwist=-1.0, fragile=True,
-        label=str(m.get("label", "")))
+        normalCohesion=float(m["normal_cohesion"]) if cohesive else 0.0,
+        shearCohesion=float(m["shear_cohesion"]) if cohesive else 0.0,
+        momentRotationLaw=True, etaRoll=float(m["eta_roll"]),
+        alphaKr=float(m["alpha_kr"]), alphaKtw=0.0, etaTwist=-1.0, fragile=True,
+        label=str(m["label"]))
 
 
 def make_materials(spec):
@@ -173,8 +97,8 @@ def make_materials(spec):
         ids[name] = O.materials.append(_cohfrict(m, cohesive=(name == "block")))
     w = mats["wall"]
     ids["wall"] = O.materials.append(yade.wrapper.FrictMat(
-        young=float(w["young"]), poisson=float(w.get("poisson", 0.5)),
-        density=float(w.get("density", 7800.0)), frictionAngle=float(w["friction_angle"]),
+        young=float(w["young"]), poisson=float(w["poisson"]),
+        density=float(w["density"]), frictionAngle=float(w["friction_angle"]),
         label="wall"))
     return ids
 
@@ -220,13 +144,15 @@ def owner_lookup(ball_ids, owner, n_bodies):
     return look
 
 
-def make_engines(spec, *, with_facets=True):
+def make_engines(spec, *, with_facets=True, density_scaling=None):
     """The engine list: collider, dispatch for spheres/facets/walls, the two laws, Newton.
 
     Ball-ball contacts: ``Ig2_Sphere_Sphere_ScGeom6D`` + ``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys``
     + ``Law2_ScGeom6D_CohFrictPhys_CohesionMoment(always_use_moment_law=True,
     useIncrementalForm=True)`` (rolling resistance on every ball contact). Ball-boundary:
     FrictPhys + Cundall-Strack. Functors are only added for the body types present.
+    ``density_scaling`` (the DST spec's block, ``srm_contract.DENSITY_SCALING``) adds YADE's
+    ``GlobalStiffnessTimeStepper`` with density scaling before Newton when enabled.
     """
     num = spec["numerics"]
     bounds = [yade.wrapper.Bo1_Sphere_Aabb(aabbEnlargeFactor=1.0, label="bo1s"),
@@ -236,7 +162,18 @@ def make_engines(spec, *, with_facets=True):
     if with_facets:
         bounds.append(yade.wrapper.Bo1_Facet_Aabb())
         ig2.append(yade.wrapper.Ig2_Facet_Sphere_ScGeom6D())
-    g = float(num.get("gravity", 9.81))
+    g = float(num["gravity"])
+    ds = density_scaling or {"enabled": False}
+    stepper = []
+    if ds["enabled"]:
+        stepper = [yade.wrapper.GlobalStiffnessTimeStepper(
+            active=True, densityScaling=True, targetDt=float(ds["target_timestep_s"]),
+            timeStepUpdateInterval=int(ds["update_interval_steps"]),
+            timestepSafetyCoefficient=float(num["timestep_safety"]), label="timestepper")]
+    newton = yade.wrapper.NewtonIntegrator(damping=float(num["damping"]), gravity=(0, 0, -g),
+                                           label="newton")
+    if ds["enabled"]:
+        newton.densityScaling = True  # the constructor keyword raises in 2023.02a
     return [
         yade.wrapper.ForceResetter(),
         yade.wrapper.InsertionSortCollider(bounds, label="collider"),
@@ -247,30 +184,9 @@ def make_engines(spec, *, with_facets=True):
             [yade.wrapper.Law2_ScGeom6D_CohFrictPhys_CohesionMoment(
                 always_use_moment_law=True, useIncrementalForm=True, label="law2coh"),
              yade.wrapper.Law2_ScGeom_FrictPhys_CundallStrack()]),
-        yade.wrapper.NewtonIntegrator(damping=float(num["damping"]), gravity=(0, 0, -g),
-                                      label="newton"),
+        *stepper,
+        newton,
     ]
-
-
-def critical_timestep(sample, spec):
-    """P-wave critical time step of the stiffest ball: min r * sqrt(rho / E_eff).
-
-    ``E_eff`` is the largest YADE modulus a ball meets (its own, and the soil-block pair
-    modulus for balls that can touch the other kind). Same formula as ``utils.PWaveTimeStep``.
-    """
-    mats = spec["materials"]
-    rad, own = sample["radius"], sample["owner"]
-    clumps = spec["variant"] == "unbreakable"
-    has_blocks = bool(np.any(own >= 0))
-    e_sb = float(mats["soil_block"]["young"]) if has_blocks else 0.0
-    out = np.inf
-    for sel, name in ((own == SOIL, "soil"), (own >= 0, "clump" if clumps else "block")):
-        if not np.any(sel):
-            continue
-        m = mats[name]
-        e = max(float(m["young"]), e_sb)
-        out = min(out, float(np.min(rad[sel])) * math.sqrt(float(m["density"]) / e))
-    return out
 
 
 # --------------------------------------------------------------------------- bonds and cracks
@@ -394,7 +310,7 @@ class SoilBlockPatcher:
         self.E = float(sb["young"])
         self.ratio = float(sb["poisson"])
         self.mu_r = float(sb["rolling"])
-        self.alpha_kr = float(sb.get("alpha_kr", 0.25))
+        self.alpha_kr = float(sb["alpha_kr"])
         self.owner = [int(v) for v in owner_of_body]  # lists index faster than numpy
         self.radius = [float(v) for v in radius_of_body]
         self.n_patched = 0
@@ -492,8 +408,8 @@ def write_json(path, data):
 
 
 def progress(fraction, message):
-    """One progress line for the runner: ``SRMYADE_PROGRESS <fraction> <message>``."""
-    print("SRMYADE_PROGRESS %.4f %s" % (min(max(fraction, 0.0), 1.0), message))
+    """One progress line for the runner (:func:`srm_contract.format_progress`)."""
+    print(contract.format_progress(fraction, message))
     sys.stdout.flush()
 
 

@@ -15,18 +15,38 @@ Public API, flat:
   :func:`orientation_axes`, :func:`fracture_rotation`, :func:`place_fractures`,
   :func:`fracture_block`
 """
-from srmyade.generate.distributions import AmplitudeGaussianLaw, amplitude_gaussian_law
-from srmyade.generate.fractures import (PlacementError, cuboid_probe_points, fracture_count,
-                                        fracture_laws, fracture_rotation, orientation_axes,
-                                        place_fractures, sample_fracture_sizes, sample_orientations)
-from srmyade.generate.weights import combine_coeffs, combined_size, draw_weights
-from srmyade.generate.gradation import PowerLaw, box_volume_mm3, class_volumes_mm3, fit_power_exponent
+from srmyade.generate.blocks import (
+                                        GenerationImpossible,
+                                        LibraryGrid,
+                                        draw_block_candidates,
+                                        generate_class_batch,
+                                        grid_shape_stats,
+                                        library_grid,
+)
 from srmyade.generate.bounds import BlockBounds, bounds_from_config, fit_bounds_from_library
-from srmyade.generate.blocks import (GenerationImpossible, LibraryGrid, draw_block_candidates,
-                                     generate_class_batch, grid_shape_stats, library_grid)
-from srmyade.generate.io import (GeneratedSet, fracture_table, load_generated, save_generated,
-                                 write_blocks_csv, write_fractures_csv)
+from srmyade.generate.distributions import AmplitudeGaussianLaw, amplitude_gaussian_law
+from srmyade.generate.fractures import (
+                                        PlacementError,
+                                        cuboid_probe_points,
+                                        fracture_count,
+                                        fracture_laws,
+                                        fracture_rotation,
+                                        orientation_axes,
+                                        place_fractures,
+                                        sample_fracture_sizes,
+                                        sample_orientations,
+)
 from srmyade.generate.generator import class_size_laws, fracture_block, generate, generate_set
+from srmyade.generate.gradation import PowerLaw, box_volume_mm3, class_volumes_mm3, fit_power_exponent
+from srmyade.generate.io import (
+                                        GeneratedSet,
+                                        fracture_table,
+                                        load_generated,
+                                        save_generated,
+                                        write_blocks_csv,
+                                        write_fractures_csv,
+)
+from srmyade.generate.weights import combine_coeffs, combined_size, draw_weights
 
 __all__ = [
     "generate", "generate_set", "GeneratedSet", "load_generated", "save_generated",

@@ -6,7 +6,7 @@ and the half-extents share (the generator uses the block's normalised SH frame).
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

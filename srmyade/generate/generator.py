@@ -9,20 +9,36 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from srmyade.errors import InputError, SrmyadeError
-from srmyade.generate.blocks import (BatchSpec, GenerationImpossible, LibraryGrid, draw_block_candidates,
-                                     generate_class_batch, grid_shape_stats, library_grid, merge_stats,
-                                     new_stats, _stats_line)
+from srmyade.generate.blocks import (
+    BatchSpec,
+    GenerationImpossible,
+    LibraryGrid,
+    _stats_line,
+    draw_block_candidates,
+    generate_class_batch,
+    grid_shape_stats,
+    library_grid,
+    merge_stats,
+    new_stats,
+)
 from srmyade.generate.bounds import BlockBounds, bounds_from_config, fit_bounds_from_library
-from srmyade.generate.fractures import (PlacementError, fracture_count, fracture_rotation,
-                                        orientation_axes, place_fractures, sample_fracture_sizes,
-                                        sample_orientations)
+from srmyade.generate.fractures import (
+    PlacementError,
+    fracture_count,
+    fracture_rotation,
+    orientation_axes,
+    place_fractures,
+    sample_fracture_sizes,
+    sample_orientations,
+)
 from srmyade.generate.gradation import PowerLaw, box_volume_mm3, class_volumes_mm3, fit_power_exponent
 from srmyade.generate.io import GeneratedSet
 from srmyade.progress import get_logger, progress
@@ -184,7 +200,7 @@ def fracture_block(p: dict, fcfg, seed: int) -> dict:
     redrawn_sizes = 0
     redrawn_place = 0
     for i in range(nf):
-        for attempt in range(_MAX_FRACTURE_REDRAWS + 1):
+        for _attempt in range(_MAX_FRACTURE_REDRAWS + 1):
             sz, st = sample_fracture_sizes(1, fcfg, rng)
             redrawn_sizes += st["redrawn"]
             a = sample_orientations(1, fcfg, rng)
@@ -239,9 +255,10 @@ def generate_set(cfg, library, *, seed: int | None = None, jobs: int | None = No
     summary : dict
         Acceptance statistics, size laws, counts and timings.
     """
+    import json
+
     from srmyade.config import config_to_dict
     from srmyade.sh.conventions import truncate
-    import json
 
     _check_inputs(cfg, library)
     seed = int(cfg.seed if seed is None else seed)

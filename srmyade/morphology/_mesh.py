@@ -46,7 +46,6 @@ def check_mesh(mesh, *, repair: bool = True, require_watertight: bool = True):
         Empty mesh, non-finite vertices, zero volume or surface, or a mesh that
         is not watertight after repair.
     """
-    import trimesh
 
     mesh = _as_trimesh(mesh)
     if len(mesh.faces) < 4 or len(mesh.vertices) < 4:

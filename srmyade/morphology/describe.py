@@ -3,8 +3,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from srmyade.errors import InputError
 from srmyade.morphology._mesh import check_mesh
 from srmyade.morphology.form import form_class, principal_axes

@@ -10,6 +10,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from srmyade.pack.bonds import bond_components, bond_pairs, coordination_number
+from srmyade.pack.fire import PACKING, fire, net_force, overlap_forces
 from srmyade.pack.shapes import shape_volume, sphere_directions
 from srmyade.pack.template import template_packing
 from srmyade.pack.voids import as_fractures, balls_in_voids
@@ -57,12 +58,6 @@ class BlockBalls:
     @property
     def n(self) -> int:
         return len(self.radius)
-
-
-def _norm(a: np.ndarray) -> float:
-    """Euclidean norm of a whole array without BLAS (``np.linalg.norm`` calls a threaded
-    ``dot`` that stalls on a loaded machine)."""
-    return float(np.sqrt(np.einsum("ij,ij->", a, a)))
 
 
 def max_overlap_ratio(pos: np.ndarray, radius: np.ndarray) -> float:
@@ -289,75 +284,51 @@ def _mobile_pairs(pos, radius, mobile, cut):
 
 
 def _relax(sdf, pos, radius, mobile, wall_tol, max_overlap, n_iter):
-    """FIRE minimisation (Bitzek et al. 2006) of the harmonic overlap energy of the mobile balls:
-    pairs among them and with the fixed balls, and with the surface (ball surface at most
-    ``wall_tol`` outside). Returns (pos, iterations)."""
+    """FIRE minimisation (:func:`srmyade.pack.fire.fire`, :data:`PACKING` constants, steps
+    capped at 0.05 r_min) of the harmonic overlap energy of the mobile balls: pairs among them
+    and with the fixed balls, and with the surface (ball surface at most ``wall_tol`` outside).
+    Stops when no overlap exceeds ``max_overlap`` of the smaller radius and no ball pokes out by
+    more than 1 % of its radius. Returns (pos, iterations)."""
     pos = pos.copy()
     mob = np.flatnonzero(mobile)
     if len(mob) == 0 or n_iter <= 0:
         return pos, 0
     skin = 0.5 * radius.min()
     cut = 2.0 * radius.max() + skin
-    pairs = _mobile_pairs(pos, radius, mobile, cut)
-    ref = pos[mob].copy()
-    v = np.zeros((len(mob), 3))
-    dt, dt_max, alpha0 = 0.1, 0.5, 0.1
-    alpha, n_pos = alpha0, 0
-    r_lo = float(radius.min())
+    nb = {}
 
-    def near_wall(x):  # mobile balls (indices into mob) that may meet the wall before a rebuild
+    def rebuild(x):  # pair list and the mobile balls (indices into mob) near the wall
+        nb["pairs"] = _mobile_pairs(x, radius, mobile, cut)
+        nb["ref"] = x[mob].copy()
         dep = sdf.depth_normal(x[mob])[0]
-        return np.flatnonzero(dep < radius[mob] - wall_tol + skin)
+        nb["wall"] = np.flatnonzero(dep < radius[mob] - wall_tol + skin)
 
-    wl = near_wall(pos)
-
-    def forces(x):
-        i, j = pairs[:, 0], pairs[:, 1]
-        dv = x[j] - x[i]
-        d = np.sqrt(np.einsum("ij,ij->i", dv, dv))
-        delta = radius[i] + radius[j] - d
-        k = delta > 0
-        fv = (delta[k] / np.maximum(d[k], 1e-12))[:, None] * dv[k]
-        f = np.empty_like(x)
-        for a in range(3):
-            f[:, a] = np.bincount(j[k], fv[:, a], len(x)) - np.bincount(i[k], fv[:, a], len(x))
-        fm = f[mob]
+    def forces(xm):  # the lists are refreshed after the evaluation, for the next one
+        pos[mob] = xm
+        pairs, wl = nb["pairs"], nb["wall"]
+        pf = overlap_forces(pairs[:, 0], pairs[:, 1], pos, radius)
+        fm = net_force(len(pos), pf)[mob]
         wall = 0.0
         if len(wl):
-            dep, nrm = sdf.depth_normal(x[mob[wl]])
+            dep, nrm = sdf.depth_normal(pos[mob[wl]])
             pw = radius[mob[wl]] - wall_tol - dep
             w = pw > 0
             fm[wl[w]] += pw[w][:, None] * nrm[w]
             wall = float(np.max(pw / radius[mob[wl]], initial=0.0))
-        worst = float(np.max(delta[k] / np.minimum(radius[i[k]], radius[j[k]]), initial=0.0))
-        return fm, worst, wall
+        if np.max(np.linalg.norm(xm - nb["ref"], axis=1)) > 0.5 * skin:
+            rebuild(pos)
+        return fm, (float(pf.ratio.max(initial=0.0)), wall)
 
-    f, worst, wall = forces(pos)
-    it = 0
-    for it in range(n_iter):
-        if worst <= max_overlap and wall <= 0.01:
-            break
-        if np.max(np.linalg.norm(pos[mob] - ref, axis=1)) > 0.5 * skin:
-            pairs = _mobile_pairs(pos, radius, mobile, cut)
-            ref = pos[mob].copy()
-            wl = near_wall(pos)
-        p = float(np.sum(f * v))
-        if p > 0:
-            v = (1 - alpha) * v + alpha * _norm(v) * f / (_norm(f) + 1e-300)
-            n_pos += 1
-            if n_pos > 5:
-                dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha
-        else:
-            v[:] = 0.0
-            dt, alpha, n_pos = 0.5 * dt, alpha0, 0
-        v += dt * f
-        step = dt * v
-        smax = np.abs(step).max() / r_lo
-        if smax > 0.05:
-            step *= 0.05 / smax
-        pos[mob] += step
-        f, worst, wall = forces(pos)
-    return pos, it
+    def stop(_, info):
+        worst, wall = info
+        return "relaxed" if worst <= max_overlap and wall <= 0.01 else None
+
+    rebuild(pos)
+    run = fire(pos[mob], forces, stop, max_steps=n_iter, params=PACKING,
+               length=float(radius.min()))
+    pos[mob] = run.x
+    # iterations as counted so far: the index of the stopping step, n_iter - 1 when none stopped
+    return pos, run.steps if run.reason else n_iter - 1
 
 
 def _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, max_overlap, rng, n_candidates, *,
@@ -368,7 +339,8 @@ def _densify(sdf, pos, radius, lo, hi, r_min, r_max, wall_tol, max_overlap, rng,
     (dropping balls below ``r_min``). A last gap filling ends it; it stops early once the
     ball volume reaches ``target``. Returns (pos, radius, n_added, fire_iterations)."""
     mobile = sdf.depth(pos) < radius + band
-    region = (lambda dep: dep < band + r_max)
+    def region(dep):
+        return dep < band + r_max
     n_added = n_it = 0
     for k in range(rounds + 1):
         budget = target - 4.0 / 3.0 * np.pi * np.sum(radius ** 3)

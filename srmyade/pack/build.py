@@ -1,11 +1,11 @@
 """``srmyade build``: block ball models -> placement in the box -> soil -> balancing -> files."""
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
-import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -19,14 +19,17 @@ from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
 from srmyade.pack.shapes import RadialShape
 from srmyade.pack.soil import overlap_degree, porosity_curve, soil_fill, union_porosity
 from srmyade.pack.template import template_packing
-from srmyade.pack.threshold import (PorosityUnreachable, curve_feasibility, plot_threshold_curve,
-                                    relaxed_threshold)
+from srmyade.pack.threshold import PorosityUnreachable, curve_feasibility, plot_threshold_curve, relaxed_threshold
 from srmyade.progress import get_logger, progress
 from srmyade.provenance import provenance, write_json
 
-__all__ = ["build_sample", "build_block_models", "assemble_sample", "BlockSet", "balance_sample"]
+__all__ = ["build_sample", "build_block_models", "assemble_sample", "BlockSet", "Balancer"]
 
 _log = get_logger("pack")
+
+# (arrays, cfg, work_dir) -> (balanced arrays, summary): the YADE balancing is supplied by the
+# caller (srmyade.run.balance.balance_sample); pack itself never runs YADE
+Balancer = Callable[[dict, object, Path], tuple[dict, dict]]
 _COMPACTIONS = (1.0, 0.97, 0.94, 0.91)
 
 
@@ -213,7 +216,8 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         "vbp_balls_pct": 100 * v_blocks / v_box,
         "blocks_placed": int(len(placed)), "blocks_generated": len(blocks.models),
         "blocks_failed": pl.failed, "placement_tries_mean": float(np.mean(pl.tries)) if len(pl.tries) else 0.0,
-        "soil_threshold_pct": 100 * thr, "soil_compaction": compaction, "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
+        "soil_threshold_pct": 100 * thr, "soil_compaction": compaction,
+        "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
         "porosity_target": cfg.soil.target_porosity, "porosity_after_deletion": por,
         "porosity_before_balancing_union": por_union_before,
         "porosity_curve": curve_feasibility(curve, ch.runs),
@@ -233,66 +237,6 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     return arrays, info
 
 
-def _kabsch(a, b):
-    """Rotation R and translation t with b ~ R a + t (least squares)."""
-    ca, cb = a.mean(0), b.mean(0)
-    u, _, vt = np.linalg.svd((a - ca).T @ (b - cb))
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    R = vt.T @ np.diag([1, 1, d]) @ u.T
-    return R, cb - R @ ca
-
-
-def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
-    """Relax the assembly in YADE (``yade_scripts/balance.py``) with contacts as stiff as the
-    DST's; return updated arrays and the YADE summary.
-
-    Blocks move as rigid clumps: their poses and fracture boxes follow (Kabsch fit of each
-    block's balls). The run stops once the largest overlap (``penetrationDepth`` / smaller radius
-    over all interactions) is within ``sample.max_overlap`` and the unbalanced force below
-    ``sample.balance_unbalanced_force``, or at ``sample.balance_max_iter``. After the geometric
-    relaxation this is a check that the sample rests under the test stiffness.
-    """
-    from srmyade.run.materials import young_from_pfc
-    from srmyade.run.yade_runner import run_yade
-
-    work = Path(work_dir)
-    work.mkdir(parents=True, exist_ok=True)
-    src = resources.files("srmyade.yade_scripts").joinpath("balance.py")
-    with resources.as_file(src) as f:
-        shutil.copy(f, work / "balance.py")
-    np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"], ball_radius=arrays["ball_radius"],
-             ball_owner=arrays["ball_owner"])
-    m = cfg.materials
-    e_star = max(m.soil.young_mpa, m.block.young_mpa, m.soil_block.young_mpa, m.clump.young_mpa)
-    write_json(work / "balance_spec.json", {
-        "box_diameter": float(arrays["box_diameter"]), "box_height": float(arrays["box_height"]),
-        "young": young_from_pfc(e_star * 1e6), "wall_young": m.wall_young_mpa * 1e6,
-        "density_soil": m.soil.density_kg_m3, "density_block": m.block.density_kg_m3,
-        "friction": 0.3, "damping": 0.5, "max_iter": cfg.sample.balance_max_iter,
-        "unbalanced_force": cfg.sample.balance_unbalanced_force,
-        "max_overlap": cfg.sample.max_overlap, "check_every": 200, "timestep_safety": 0.5,
-        "wall_segments": 192, "rest_displacement": 1e-3})
-    summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
-                       timeout_s=cfg.dst.timeout_s)
-    new = np.load(work / "balanced.npz")["ball_pos"]
-    out = dict(arrays)
-    out["ball_pos"] = new
-    owner = arrays["ball_owner"]
-    K = len(arrays["block_size_mm"])
-    bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
-    fc, fr = arrays["frac_center_world"].copy(), arrays["frac_rotation_world"].copy()
-    for k in range(K):
-        sel = owner == k
-        Rk, tk = _kabsch(arrays["ball_pos"][sel], new[sel])
-        bp[k] = Rk @ bp[k] + tk
-        br[k] = Rk @ br[k]
-        fsel = arrays["frac_block"] == k
-        fc[fsel] = fc[fsel] @ Rk.T + tk
-        fr[fsel] = np.einsum("ij,njk->nik", Rk, fr[fsel])
-    out.update(block_pos=bp, block_rotation=br, frac_center_world=fc, frac_rotation_world=fr)
-    return out, summary
-
-
 def _overlaps_of(arrays) -> dict:
     return overlap_stats(arrays["ball_pos"], arrays["ball_radius"], arrays["ball_owner"],
                          diameter=float(arrays["box_diameter"]),
@@ -310,7 +254,44 @@ def _overlap_violations(stats: dict, tol: float) -> list[str]:
     return bad
 
 
-def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) -> Path:
+ADVICE_STEP = 0.005
+ADVICE_TRIES = 4
+
+
+def advise_porosity(blocks: BlockSet, cfg, seed: int, lowest: float) -> float | None:
+    """The smallest ``soil.target_porosity`` on a 0.005 grid at or above ``lowest`` that builds.
+
+    Each candidate is checked by running the assembly exactly as ``build_sample`` would with that
+    target (same block models, same seed: the soil fill itself depends on the target), so the
+    advice a :class:`PorosityUnreachable` gives is one that works. A candidate that fails moves
+    the next one above the lowest porosity it reached; at most ``ADVICE_TRIES`` candidates.
+    """
+    import copy
+
+    target = math.ceil(round(lowest / ADVICE_STEP, 6)) * ADVICE_STEP
+    for _ in range(ADVICE_TRIES):
+        trial = copy.deepcopy(cfg)
+        trial.soil.target_porosity = round(target, 6)
+        try:
+            assemble_sample(blocks, trial, seed=np.random.SeedSequence(seed).spawn(2)[1])
+            return round(target, 6)
+        except PorosityUnreachable as e:
+            nxt = e.lowest if e.lowest is not None else target
+            target = math.ceil(round(max(nxt, target + ADVICE_STEP) / ADVICE_STEP, 6)) * ADVICE_STEP
+        except InputError:
+            return None
+    return None
+
+
+def _advice_text(advice: float | None, lowest: float) -> str:
+    if advice is None:
+        return (f"No target from {lowest:.3f} up {ADVICE_TRIES} steps of {ADVICE_STEP:g} built: use "
+                "smaller soil balls (soil.radius_mm) or a larger box")
+    return (f"Set soil.target_porosity >= {advice:.3f} (checked: a build at that target relaxes "
+            "overlap-free), or use smaller soil balls (soil.radius_mm) or a larger box")
+
+
+def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None = None) -> Path:
     """Build the S-RM sample of ``cfg`` from a generated block set.
 
     Parameters
@@ -323,9 +304,11 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
         porosity is unreachable only ``porosity_curve.json`` and ``porosity_curve.png``.
     seed : int, optional
         Default ``cfg.seed``.
-    balance : bool
-        Run the YADE balancing check after the geometric relaxation (also needs
-        ``cfg.sample.balance``). The geometric relaxation always runs.
+    balance : callable, optional
+        The YADE balancing check run after the geometric relaxation when
+        ``cfg.sample.balance`` is on: ``balance(arrays, cfg, work_dir) -> (arrays, summary)``,
+        normally :func:`srmyade.run.balance.balance_sample`; None skips it. The geometric
+        relaxation always runs.
 
     Returns
     -------
@@ -356,10 +339,13 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
     try:
         arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
     except PorosityUnreachable as e:
+        if e.lowest is not None:
+            e.advice = advise_porosity(blocks, cfg, seed, e.lowest)
+            e.args = (str(e) + ". " + _advice_text(e.advice, e.lowest),)
         write_json(out / "porosity_curve.json",
                    provenance(cfg, stage="build", seed=seed, error=str(e),
                               porosity_target=cfg.soil.target_porosity,
-                              porosity_lowest_reachable=e.lowest,
+                              porosity_lowest_reachable=e.lowest, porosity_advised=e.advice,
                               porosity_curve=getattr(e, "curve", []), relaxation_runs=e.runs))
         plot_threshold_curve(out / "porosity_curve.png", getattr(e, "curve", []), e.runs,
                              cfg.soil.target_porosity, paper_pct=cfg.soil.paper_threshold_pct,
@@ -369,7 +355,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: bool = True) ->
     info["overlap_after_relaxation"] = _overlaps_of(arrays)
     bal_summary = None
     if balance and cfg.sample.balance:
-        balanced, bal_summary = balance_sample(arrays, cfg, out / "balance")
+        balanced, bal_summary = balance(arrays, cfg, out / "balance")
         st = _overlaps_of(balanced)
         bad = _overlap_violations(st, tol)
         bal_summary["overlap_after"] = st

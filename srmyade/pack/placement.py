@@ -97,7 +97,7 @@ def place_blocks(balls, volumes, *, diameter: float, height: float, target_vbp: 
                 break
             p_loc, r_loc = balls[k]
             ok = False
-            for t in range(1, max_tries + 1):
+            for t in range(1, max_tries + 1):  # noqa: B007  (t is read after the loop)
                 rot = Rotation.random(random_state=rng).as_matrix()
                 rr = R * np.sqrt(rng.uniform())
                 ang = rng.uniform(0, 2 * np.pi)

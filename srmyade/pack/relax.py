@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
 from srmyade.progress import get_logger, progress
 
 __all__ = ["RelaxResult", "relax_soil", "overlap_stats", "PAIR_TYPES"]
@@ -77,32 +78,14 @@ def _forces(x, r, pairs, bi, bj, xb, rb, R, H, rng):
     n = len(x)
     F = np.zeros((n, 3))
     worst, energy = 0.0, 0.0
-    if len(pairs):
-        i, j = pairs[:, 0], pairs[:, 1]
-        dv = x[i] - x[j]
-        d = np.linalg.norm(dv, axis=1)
-        ov = r[i] + r[j] - d
-        hit = ov > 0
-        if np.any(hit):
-            i, j, dv, d, ov = i[hit], j[hit], dv[hit], d[hit], ov[hit]
-            nrm = _unit(dv, d, rng)
-            f = nrm * ov[:, None]
-            for k in range(3):
-                F[:, k] += np.bincount(i, f[:, k], n) - np.bincount(j, f[:, k], n)
-            worst = max(worst, float(np.max(ov / np.minimum(r[i], r[j]))))
-            energy += 0.5 * float(ov @ ov)
-    if len(bi):
-        dv = x[bi] - xb[bj]
-        d = np.linalg.norm(dv, axis=1)
-        ov = r[bi] + rb[bj] - d
-        hit = ov > 0
-        if np.any(hit):
-            i, j, dv, d, ov = bi[hit], bj[hit], dv[hit], d[hit], ov[hit]
-            f = _unit(dv, d, rng) * ov[:, None]
-            for k in range(3):
-                F[:, k] += np.bincount(i, f[:, k], n)
-            worst = max(worst, float(np.max(ov / np.minimum(r[i], rb[j]))))
-            energy += 0.5 * float(ov @ ov)
+    for pf, reaction in ((overlap_forces(pairs[:, 0], pairs[:, 1], x, r, distance="linalg",
+                                         rng=rng), True),
+                         (overlap_forces(bi, bj, x, r, x_j=xb, r_j=rb, distance="linalg",
+                                         rng=rng), False)):
+        if len(pf.i):
+            F += net_force(n, pf, reaction=reaction)
+            worst = max(worst, float(np.max(pf.ratio)))
+            energy += 0.5 * float(pf.overlap @ pf.overlap)
     rho = np.hypot(x[:, 0], x[:, 1])
     for ov, direction in ((rho + r - R, None), (r - x[:, 2], 1.0), (x[:, 2] + r - H, -1.0)):
         hit = ov > 0
@@ -116,16 +99,6 @@ def _forces(x, r, pairs, bi, bj, xb, rb, R, H, rng):
         worst = max(worst, float(np.max(ov[hit] / r[hit])))
         energy += 0.5 * float(ov[hit] @ ov[hit])
     return F, worst, energy
-
-
-def _unit(dv, d, rng):
-    out = np.empty_like(dv)
-    ok = d > 1e-12
-    out[ok] = dv[ok] / d[ok, None]
-    if not np.all(ok):  # coincident centres: any direction
-        u = rng.normal(size=(int(np.count_nonzero(~ok)), 3))
-        out[~ok] = u / np.linalg.norm(u, axis=1)[:, None]
-    return out
 
 
 def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height: float,
@@ -243,53 +216,44 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
 
 
 def _fire(x, geo, tol, budget, patience, rng, history, it0, bar):
-    """One FIRE minimisation round; returns (x, worst, reason, iterations)."""
+    """One FIRE round (:func:`srmyade.pack.fire.fire`, :data:`SOIL` constants); returns
+    (x, worst, reason, iterations)."""
     r_, xb_, rb_, tb, R, H = geo
-    skin, step_cap = 0.3, 0.1
-    dt, dt_max, alpha, n_pos = 0.05, 0.3, 0.1, 0
-    v = np.zeros_like(x)
-    x_ref = x.copy()
-    pairs = _soil_pairs(x, r_, skin)
-    bi, bj = _block_pairs(x, r_, tb, rb_, skin)
-    best, best_it, reason, it = np.inf, 0, "max_iter", 0
-    worst, energy = np.inf, np.inf
-    for it in range(1, budget + 1):
-        F, worst, energy = _forces(x, r_, pairs, bi, bj, xb_, rb_, R, H, rng)
+    skin = 0.3
+    nb = {}
+    best = {"worst": np.inf, "it": 0}
+
+    def rebuild(y):
+        nb["pairs"] = _soil_pairs(y, r_, skin)
+        nb["block"] = _block_pairs(y, r_, tb, rb_, skin)
+        nb["ref"] = y.copy()
+
+    def forces(y):  # the lists are refreshed before the evaluation
+        if np.max(np.linalg.norm(y - nb["ref"], axis=1)) > 0.5 * skin:
+            rebuild(y)
+        F, worst, energy = _forces(y, r_, nb["pairs"], *nb["block"], xb_, rb_, R, H, rng)
+        return F, (worst, energy)
+
+    def stop(steps, info):
+        it = steps + 1
+        worst = info[0]
         if (it0 + it) % 100 == 0:
-            history.append((it0 + it, worst, energy))
+            history.append((it0 + it, *info))
             bar.update(100)
         if worst <= tol:
-            reason = "converged"
-            break
-        if worst < 0.9 * best:
-            best, best_it = worst, it
-        elif it - best_it > patience:
-            reason = "stalled"
-            break
-        P = float(np.sum(F * v))
-        if P > 0:
-            fn, vn = np.linalg.norm(F), np.linalg.norm(v)
-            v = (1 - alpha) * v + alpha * vn * F / max(fn, 1e-300)
-            n_pos += 1
-            if n_pos > 5:
-                dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha
-        else:
-            x -= 0.5 * dt * v
-            v[:] = 0.0
-            dt, alpha, n_pos = 0.5 * dt, 0.1, 0
-        v += dt * F
-        dx = dt * v
-        big = np.linalg.norm(dx, axis=1)
-        cap = big > step_cap
-        if np.any(cap):
-            dx[cap] *= (step_cap / big[cap])[:, None]
-        x += dx
-        if np.max(np.linalg.norm(x - x_ref, axis=1)) > 0.5 * skin:
-            pairs = _soil_pairs(x, r_, skin)
-            bi, bj = _block_pairs(x, r_, tb, rb_, skin)
-            x_ref = x.copy()
+            return "converged"
+        if worst < 0.9 * best["worst"]:
+            best["worst"], best["it"] = worst, it
+        elif it - best["it"] > patience:
+            return "stalled"
+        return None
+
+    rebuild(x)
+    run = fire(x, forces, stop, max_steps=budget, params=SOIL)
+    worst, energy = run.info if run.info is not None else (np.inf, np.inf)
+    it = run.steps + (run.reason is not None)  # the stopping evaluation counts as a step
     history.append((it0 + it, worst, energy))
-    return x, worst, reason, it
+    return run.x, worst, run.reason or "max_iter", it
 
 
 def _clearance(pts, tree, rad, skip=-1, k=8):

@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 
 from srmyade.errors import InputError
+from srmyade.yade_scripts import srm_contract as contract
 
 __all__ = ["FORMAT_VERSION", "save_sample", "load_sample", "REQUIRED_ARRAYS"]
 
-FORMAT_VERSION = 1
-REQUIRED_ARRAYS = ("format_version", "ball_pos", "ball_radius", "ball_owner", "bonds",
-                   "block_size_mm", "box_diameter", "box_height", "box_split_z", "box_floor_z")
+FORMAT_VERSION = contract.FORMAT_VERSION
+REQUIRED_ARRAYS = contract.REQUIRED_ARRAYS
 
 
 def save_sample(path, arrays: dict) -> Path:

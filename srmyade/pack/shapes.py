@@ -8,8 +8,8 @@ the series at every point. Generated blocks are ``RadialShape.from_sh(coeffs, sc
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -61,7 +61,7 @@ class RadialShape:
     r_grid: np.ndarray
 
     @classmethod
-    def from_function(cls, radius_fn, n_theta: int = 64, n_phi: int = 128) -> "RadialShape":
+    def from_function(cls, radius_fn, n_theta: int = 64, n_phi: int = 128) -> RadialShape:
         """Tabulate ``radius_fn(theta, phi)`` (vectorised) on the grid."""
         th = np.pi * (np.arange(n_theta) + 0.5) / n_theta
         ph = 2.0 * np.pi * np.arange(n_phi) / n_phi
@@ -73,7 +73,7 @@ class RadialShape:
         return cls(r)
 
     @classmethod
-    def from_sh(cls, coeffs, scale: float = 1.0, n_theta: int = 64, n_phi: int = 128) -> "RadialShape":
+    def from_sh(cls, coeffs, scale: float = 1.0, n_theta: int = 64, n_phi: int = 128) -> RadialShape:
         """Tabulate an SH shape (srmyade convention) times ``scale``."""
         from srmyade.sh import evaluate_radius
 

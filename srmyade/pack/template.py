@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from srmyade.pack.fire import PACKING, fire, net_force, overlap_forces
 from srmyade.progress import get_logger
 
 __all__ = ["Template", "template_packing", "pair_overlaps"]
@@ -111,51 +112,22 @@ class _Neighbours:
         return self.pairs
 
 
-def _forces(pos, radius, box, nb: _Neighbours):
-    pairs = nb.get(pos)
-    i, j = pairs[:, 0], pairs[:, 1]
-    dv = pos[j] - pos[i]
-    dv -= box * np.round(dv / box)
-    d = np.sqrt(np.einsum("ij,ij->i", dv, dv))
-    delta = radius[i] + radius[j] - d
-    keep = delta > 0
-    i, j, dv, d, delta = i[keep], j[keep], dv[keep], d[keep], delta[keep]
-    fv = (delta / np.maximum(d, 1e-12))[:, None] * dv
-    f = np.zeros_like(pos)
-    for k in range(3):
-        f[:, k] = np.bincount(j, fv[:, k], len(pos)) - np.bincount(i, fv[:, k], len(pos))
-    rel = delta / np.minimum(radius[i], radius[j])
-    return f, float(rel.max(initial=0.0))
-
-
 def _fire(pos, radius, box, *, n_steps, tol):
-    """FIRE minimisation of the harmonic overlap energy (unit masses); returns (pos, worst)."""
-    dt, dt_max, alpha0 = 0.1, 0.5, 0.1
-    alpha, n_pos = alpha0, 0
+    """FIRE minimisation (:func:`srmyade.pack.fire.fire`, :data:`PACKING` constants, unit masses)
+    of the harmonic overlap energy in the periodic cube until every overlap is at most ``tol``
+    of the smaller radius; returns (pos, worst overlap ratio)."""
     nb = _Neighbours(box, float(radius.max()))
-    v = np.zeros_like(pos)
-    f, worst = _forces(pos, radius, box, nb)
-    for _ in range(n_steps):
-        if worst <= tol:
-            break
-        p = float(np.sum(f * v))
-        if p > 0:
-            fn = np.sqrt(np.einsum("ij,ij->", f, f)) + 1e-300  # not np.linalg.norm: threaded BLAS
-            v = (1 - alpha) * v + alpha * np.sqrt(np.einsum("ij,ij->", v, v)) * f / fn
-            n_pos += 1
-            if n_pos > 5:
-                dt, alpha = min(1.1 * dt, dt_max), 0.99 * alpha
-        else:
-            v[:] = 0.0
-            dt, alpha, n_pos = 0.5 * dt, alpha0, 0
-        v += dt * f
-        step = dt * v
-        smax = np.abs(step).max()
-        if smax > 0.05:  # never move a ball by more than 5 % of r_max in a step
-            step *= 0.05 / smax
-        pos = pos + step
-        f, worst = _forces(pos, radius, box, nb)
-    return pos, worst
+
+    def forces(x):
+        pairs = nb.get(x)
+        pf = overlap_forces(pairs[:, 0], pairs[:, 1], x, radius, box=box)
+        return net_force(len(x), pf), float(pf.ratio.max(initial=0.0))
+
+    run = fire(pos, forces, lambda _, worst: "converged" if worst <= tol else None,
+               max_steps=n_steps, params=PACKING)
+    if run.reason is None:  # the worst overlap of the final positions
+        return run.x, forces(run.x)[1]
+    return run.x, run.info
 
 
 def _compress(pos, radius0, box, *, phi0, tol, n_steps, dphi=0.01, dphi_min=5e-4):

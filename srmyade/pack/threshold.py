@@ -10,7 +10,6 @@ densest set that does and stops with a message naming the lowest porosity reacha
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,14 +28,18 @@ _log = get_logger("pack")
 class PorosityUnreachable(InputError):
     """The target porosity needs more soil than fits between the blocks without overlaps.
 
-    Attributes ``runs`` (relaxations tried, dicts) and ``lowest`` (lowest porosity reached
-    overlap-free, or None) let the caller write the curve before reporting.
+    Attributes ``runs`` (relaxations tried, dicts), ``lowest`` (lowest porosity reached
+    overlap-free, or None) and ``advice`` (a target checked to build, set by
+    :func:`srmyade.pack.build.build_sample`, or None) let the caller write the curve and give
+    advice that works.
     """
 
-    def __init__(self, message: str, runs: list, lowest: float | None):
+    def __init__(self, message: str, runs: list, lowest: float | None,
+                 advice: float | None = None):
         super().__init__(message)
         self.runs = runs
         self.lowest = lowest
+        self.advice = advice
 
 
 @dataclass
@@ -191,15 +194,12 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
                "sample.max_overlap")
         raise PorosityUnreachable(msg, runs, None)
     fail, lowest = results[hi], porosity_of(lo)
-    advice = math.ceil(round(lowest / 0.005, 6)) * 0.005
     thr_lo = 100 * float(O[order[lo - 1]]) if lo else 0.0
     msg = (f"target porosity {target_porosity:.3f} cannot be reached without overlaps: soil balls "
            f"kept by Eq. 20 up to a threshold of {100 * O[order[hi - 1]]:.1f} % (porosity "
            f"{porosity_of(hi):.3f}) still overlap by {100 * fail.max_overlap:.0f} % of the smaller "
            f"radius after relaxation (allowed: sample.max_overlap = {100 * tol:g} %); the lowest "
-           f"porosity reached overlap-free is {lowest:.3f} (threshold {thr_lo:.1f} %). Set "
-           f"soil.target_porosity >= {advice:.3f}, or use smaller soil balls (soil.radius_mm) or "
-           "a larger box")
+           f"porosity reached overlap-free is {lowest:.3f} (threshold {thr_lo:.1f} %)")
     raise PorosityUnreachable(msg, runs, lowest)
 
 
@@ -232,9 +232,9 @@ def plot_threshold_curve(path, curve: list, runs: list, target: float, *, chosen
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from pathlib import Path
+
+    import matplotlib.pyplot as plt
 
     t = np.array([r["threshold_pct"] for r in curve])
     p = np.array([r["porosity"] for r in curve])

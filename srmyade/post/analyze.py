@@ -1,8 +1,8 @@
 """``analyze``: run directories -> per-run metrics, strength.csv, bands, figures, report.html."""
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 import pandas as pd
@@ -21,7 +21,7 @@ log = get_logger("post")
 
 STRENGTH_COLUMNS = ["variant", "cohesion_kpa", "friction_angle_deg", "r2", "n_tests",
                     "cohesion_ci_low_kpa", "cohesion_ci_high_kpa", "friction_angle_ci_low_deg",
-                    "friction_angle_ci_high_deg", "confidence", "source"]
+                    "friction_angle_ci_high_deg", "confidence", "source", "n_peak_at_end"]
 RUN_COLUMNS = ["run", "variant", "normal_stress_kpa", "status", "complete", "peak_shear_stress_kpa",
                "shear_disp_at_peak_mm", "peak_at_end", "residual_shear_stress_kpa",
                "max_contraction_mm", "shear_disp_at_max_contraction_mm", "final_vertical_disp_mm",
@@ -66,6 +66,12 @@ def strength_table(metrics: list[dict], *, confidence: float = 0.95,
             continue
         fit = fit_mohr_coulomb(sig, [m["peak_shear_stress_kpa"] for m in use], confidence=confidence)
         fit["variant"], fit["source"] = variant, source
+        at_end = sorted(m["normal_stress_kpa"] for m in use if m["peak_at_end"])
+        fit["n_peak_at_end"] = len(at_end)
+        if at_end:
+            notes.append(f"{variant}: the Mohr-Coulomb fit used end values at "
+                         f"{', '.join(f'{s:g}' for s in at_end)} kPa (τ still rising at the end of "
+                         "the test, no peak reached): c and φ are lower bounds there")
         if fit["cohesion_kpa"] < 0:
             notes.append(f"{variant}: fitted cohesion is negative ({fit['cohesion_kpa']:.1f} kPa)")
         rows.append({k: fit.get(k) for k in STRENGTH_COLUMNS})
@@ -185,10 +191,11 @@ def _figures(runs, metrics, strength_rows, bands, lab, out: Path, cfg) -> dict[s
     for variant in dict.fromkeys(m["variant"] for m in metrics):
         ms = [m for m in metrics if m["variant"] == variant]
         points[variant] = ([m["normal_stress_kpa"] for m in ms], [m["peak_shear_stress_kpa"] for m in ms],
-                           [_usable_for_strength(m) and m["complete"] for m in ms])
+                           [_usable_for_strength(m) and m["complete"] for m in ms],
+                           [bool(m["peak_at_end"]) for m in ms])
     if lab is not None:
         peaks = lab.groupby("normal_stress_kpa")["shear_stress_kpa"].max()
-        points["lab"] = (list(peaks.index), list(peaks.values), [True] * len(peaks))
+        points["lab"] = (list(peaks.index), list(peaks.values), [True] * len(peaks), [False] * len(peaks))
     paper = None
     if any(v == "soil" for v in points):
         paper = {"paper soil DEM": (cfg.paper.soil_dem_cohesion_kpa, cfg.paper.soil_dem_friction_deg)}

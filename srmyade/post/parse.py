@@ -35,8 +35,6 @@ _ROT_NAME = re.compile(r"^rot_(-?\d+(?:\.\d+)?)mm\.csv$")
 _DIR_NAME = re.compile(r"^(?P<variant>[A-Za-z]+)_(?P<stress>\d+(?:\.\d+)?)kpa$", re.IGNORECASE)
 # spec.json keys (searched at any depth) giving the target shear displacement, and their factor
 # to mm (``numerics.shear_displacement`` in metres is what ``srmyade run dst`` writes)
-_TARGET_KEYS = (("shear_displacement_mm", 1.0), ("target_shear_disp_mm", 1.0),
-                ("shear_displacement", 1000.0))
 # a run that reached this fraction of its target displacement is complete
 _COMPLETE_FRACTION = 0.98
 
@@ -123,16 +121,15 @@ def _read_json(path: Path, notes: list[str]) -> dict:
     return data
 
 
-def _find_key(data: Any, key: str) -> Any:
-    """First value of ``key`` in a nested dict (breadth first), or None."""
-    queue = [data]
-    while queue:
-        cur = queue.pop(0)
-        if isinstance(cur, dict):
-            if key in cur and not isinstance(cur[key], (dict, list)):
-                return cur[key]
-            queue.extend(v for v in cur.values() if isinstance(v, dict))
-    return None
+def _spec_value(spec: dict, *path: str) -> Any:
+    """``spec[path[0]][path[1]]...`` at the contract's place (``srm_contract.DST_SPEC``), or
+    None when a hand-made or older spec lacks it."""
+    cur: Any = spec
+    for key in path:
+        if not isinstance(cur, dict) or key not in cur:
+            return None
+        cur = cur[key]
+    return cur
 
 
 def _read_csv(path: Path, required: tuple[str, ...], what: str) -> pd.DataFrame:
@@ -203,7 +200,7 @@ def _rotation_files(run_dir: Path) -> dict[float, Path]:
 
 
 def _shear_plane_z_mm(run_dir: Path, spec: dict) -> float | None:
-    """Ring-split height in the world frame (mm): index json, spec.json, then sample.npz."""
+    """Ring-split height in the world frame (mm): the rotation index, then sample.npz."""
     index = run_dir / "rotations" / "rotations.json"
     if index.is_file():
         try:
@@ -212,12 +209,6 @@ def _shear_plane_z_mm(run_dir: Path, spec: dict) -> float | None:
                 return float(z)
         except (json.JSONDecodeError, TypeError, ValueError, AttributeError):
             pass
-    z = _find_key(spec, "shear_plane_z_mm")
-    if z is not None:
-        return float(z)
-    floor, split = _find_key(spec, "box_floor_z"), _find_key(spec, "box_split_z")
-    if floor is not None and split is not None:
-        return 1000.0 * (float(floor) + float(split))
     npz = run_dir / "sample.npz"
     if npz.exists():
         try:
@@ -232,10 +223,10 @@ def _shear_plane_z_mm(run_dir: Path, spec: dict) -> float | None:
 def _identity(run_dir: Path, spec: dict, summary: dict, ts: pd.DataFrame,
               notes: list[str]) -> tuple[str, float]:
     m = _DIR_NAME.match(run_dir.name)
-    variant = summary.get("variant") or _find_key(spec, "variant") or (m and m.group("variant"))
+    variant = summary.get("variant") or _spec_value(spec, "variant") or (m and m.group("variant"))
     sigma = summary.get("normal_stress_kpa")
     if sigma is None:
-        sigma = _find_key(spec, "normal_stress_kpa")
+        sigma = _spec_value(spec, "normal_stress_kpa")
     if sigma is None and m:
         sigma = float(m.group("stress"))
     if sigma is None:
@@ -291,11 +282,9 @@ def read_run(run_dir: str | Path) -> RunData:
     elif status != "ok":
         notes.append(f"run status is '{status}'; using the records so far")
     target = None
-    for key, to_mm in _TARGET_KEYS:
-        v = _find_key(spec, key)
-        if v is not None:
-            target = float(v) * to_mm
-            break
+    v = _spec_value(spec, "numerics", "shear_displacement")
+    if v is not None:
+        target = 1000.0 * float(v)
     reached = float(ts["shear_disp_mm"].max())
     if target is not None and reached < _COMPLETE_FRACTION * target:
         complete = False

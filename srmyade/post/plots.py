@@ -7,8 +7,8 @@ plain data, writes one PNG and returns its path.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -268,7 +268,9 @@ def plot_strength(points: dict, fits: dict, path, *, dpi: int = 150, paper: dict
     Parameters
     ----------
     points : dict
-        variant -> (sigma_kpa array, tau_kpa array, complete bool array).
+        variant -> (sigma_kpa, tau_kpa, complete, peak_at_end) arrays; runs that stopped early
+        get a hollow marker, runs whose τ still rises at the end (the value is the end value) a
+        hollow marker with a dot (the 4th array may be omitted).
     fits : dict
         variant -> :func:`fit_mohr_coulomb` dict (variants without a fit get points only).
     paper : dict, optional
@@ -278,12 +280,20 @@ def plot_strength(points: dict, fits: dict, path, *, dpi: int = 150, paper: dict
     fig, ax = plt.subplots(figsize=(7.6, 5.4))
     smax = max(float(np.max(v[0])) for v in points.values())
     xs = np.linspace(0.0, 1.1 * smax, 50)
-    for k, (variant, (sig, tau, ok)) in enumerate(points.items()):
+    any_end = False
+    for k, (variant, pts) in enumerate(points.items()):
         colour, marker = variant_style(variant, k)
-        sig, tau, ok = np.asarray(sig), np.asarray(tau), np.asarray(ok, bool)
-        ax.plot(sig[ok], tau[ok], ls="none", marker=marker, color=colour, ms=7)
+        sig, tau, ok = np.asarray(pts[0]), np.asarray(pts[1]), np.asarray(pts[2], bool)
+        end = np.asarray(pts[3], bool) if len(pts) > 3 else np.zeros(len(sig), bool)
+        full = ok & ~end
+        ax.plot(sig[full], tau[full], ls="none", marker=marker, color=colour, ms=7)
         if (~ok).any():
             ax.plot(sig[~ok], tau[~ok], ls="none", marker=marker, mfc="none", color=colour, ms=7)
+        if (ok & end).any():
+            any_end = True
+            ax.plot(sig[ok & end], tau[ok & end], ls="none", marker=marker, mfc="none", mew=1.6,
+                    color=colour, ms=9)
+            ax.plot(sig[ok & end], tau[ok & end], ls="none", marker=".", color=colour, ms=4)
         fit = fits.get(variant)
         if fit:
             lab = (f"{variant}: c = {fit['cohesion_kpa']:.1f} kPa, φ = {fit['friction_angle_deg']:.1f}°, "
@@ -296,6 +306,9 @@ def plot_strength(points: dict, fits: dict, path, *, dpi: int = 150, paper: dict
                 label=f"{label}: c = {c:g} kPa, φ = {phi:g}°")
     if any((~np.asarray(v[2], bool)).any() for v in points.values()):
         ax.plot([], [], ls="none", marker="o", mfc="none", color="0.3", label="run stopped early")
+    if any_end:
+        ax.plot([], [], ls="none", marker="o", mfc="none", mew=1.6, ms=9, color="0.3",
+                label="no peak: τ still rising at the end (end value)")
     ax.set_xlim(0, 1.1 * smax)
     ax.set_ylim(bottom=0)
     ax.set_xlabel("Normal stress σ (kPa)")

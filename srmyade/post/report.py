@@ -43,7 +43,9 @@ _CAPTIONS = {
              "positive) at the snapshots nearest A, B and C, with the band edges and meso-cracks of "
              "the slab; right: fraction of rotated balls per height bin (Fig. 18).",
     "fig19": "Peak shear stress against normal stress and the Mohr-Coulomb envelope of each variant "
-             "(Fig. 19); hollow markers: runs that stopped early.",
+             "(Fig. 19); hollow markers: runs that stopped early; large hollow markers with a dot: "
+             "runs whose τ was still rising at the end of the test (peak_at_end in summary.json), "
+             "so the value plotted and fitted is the end value, a lower bound of the peak.",
 }
 
 
@@ -84,10 +86,12 @@ def _strength_section(strength: list[dict], cfg) -> str:
     rows = [[_fmt(s["variant"]), _fmt(s["source"]), _fmt(s["cohesion_kpa"], 1),
              _ci(s["cohesion_ci_low_kpa"], s["cohesion_ci_high_kpa"]), _fmt(s["friction_angle_deg"], 1),
              _ci(s["friction_angle_ci_low_deg"], s["friction_angle_ci_high_deg"]), _fmt(s["r2"], 4),
-             _fmt(s["n_tests"])] for s in strength]
+             _fmt(s["n_tests"]), _fmt(s.get("n_peak_at_end", 0))] for s in strength]
     p = cfg.paper
     return (_table(["variant", "source", "c (kPa)", f"c {conf} % CI", "φ (°)", f"φ {conf} % CI", "r²",
-                    "tests"], rows, left=2)
+                    "tests", "end values"], rows, left=2)
+            + "<p class=meta><b>end values</b>: tests whose τ was still rising at the end (no peak "
+              "within the test): the fit used their end values, so c and φ are lower bounds.</p>"
             + f"<p class=meta>τ_peak = c + σ tan φ by least squares; intervals from the t-distribution "
               f"(3 or more tests). Paper reference, soil only: DEM c = {p.soil_dem_cohesion_kpa} kPa, "
               f"φ = {p.soil_dem_friction_deg}°; lab c = {p.soil_lab_cohesion_kpa} kPa, "
@@ -145,8 +149,9 @@ def _runs_section(metrics: list[dict]) -> str:
                     "τ residual (kPa)", "max contraction (mm)", "final δv (mm)", "δ at A (mm)",
                     "δ at B (mm)", "δ at C (mm)", "tensile cracks", "shear cracks", "σ dev. (%)"],
                    rows, left=2, bad_rows=bad)
-            + "<p class=meta>Shaded: run stopped early (see notes). * peak at the last record (still "
-              "hardening). Residual = mean τ over the last part of the displacement; δv: contraction "
+            + "<p class=meta>Shaded: run stopped early (see notes). * no peak: τ still rising at the "
+              "end of the test (maximum in the last 5 % of the shear; the value is the end value). "
+              "Residual = mean τ over the last part of the displacement; δv: contraction "
               "negative, dilation positive; σ dev.: largest departure of the normal stress from its "
               "target while shearing.</p>")
 
@@ -206,7 +211,7 @@ def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, l
     from srmyade.config import config_hash
 
     path = Path(path)
-    now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     n_ok = sum(1 for r in runs if r.complete)
     figs = []
     for name, fpath in figures.items():

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from srmyade.errors import InputError
+from srmyade.yade_scripts.srm_contract import peak_of
 
 __all__ = ["find_peak", "residual_stress", "detect_stages", "cracks_at", "run_metrics"]
 
@@ -37,8 +38,10 @@ def find_peak(shear_disp_mm, shear_stress_kpa) -> dict:
     -------
     dict
         ``index``, ``shear_disp_mm``, ``shear_stress_kpa`` of the first maximum, and
-        ``at_end`` (True when the maximum is the last record: the curve is still hardening,
-        so the "peak" is a lower bound of the strength).
+        ``at_end`` (True when the maximum lies in the last 5 % of the shear displacement,
+        ``srm_contract.PEAK_AT_END_FRACTION``: the curve still rises at the end, so the "peak"
+        is the end value, a lower bound of the strength; the YADE script writes the same flag
+        as ``peak_at_end`` in summary.json).
 
     Raises
     ------
@@ -46,9 +49,9 @@ def find_peak(shear_disp_mm, shear_stress_kpa) -> dict:
         On fewer than two records, different lengths or non-finite values.
     """
     d, t = _curve(shear_disp_mm, shear_stress_kpa, "find_peak")
-    i = int(np.argmax(t))
-    return {"index": i, "shear_disp_mm": float(d[i]), "shear_stress_kpa": float(t[i]),
-            "at_end": i == d.size - 1}
+    p = peak_of(d, t)
+    return {"index": p["index"], "shear_disp_mm": p["shear_disp_mm"],
+            "shear_stress_kpa": p["shear_stress_kpa"], "at_end": p["at_end"]}
 
 
 def residual_stress(shear_disp_mm, shear_stress_kpa, *, fraction: float = 0.10) -> float:

@@ -6,7 +6,7 @@ seed: 20210001
 box:                        # Section 2.1.1, Fig. 1b, Section 4.1
   diameter_mm: 560.0
   height_mm: 400.0
-  split_height_mm: 200.0    # split at mid-height (L_c = half height = 200 mm)
+  split_height_mm: null     # null = mid-height: L_c = 200 mm in the paper box
   ring_gap_mm: 0.0
 
 ct:                         # Section 2.1.2, Fig. 3a
@@ -27,6 +27,8 @@ ct:                         # Section 2.1.2, Fig. 3a
   foam_max_fraction: 0.5
   smooth_iterations: 0
   decimate_faces: null
+  thin_fractures: true      # Hessian dark-sheet test for fractures 1-3 voxels thick (docs/ct.md)
+  fracture_sheet_depth: 0.15  # sheet threshold, fraction of the rock/void contrast
 
 morphology:                 # Section 2.2
   form_threshold: 0.6666666666666666   # spheroid/oblate/prolate/blade at 2/3
@@ -100,6 +102,12 @@ sample:                     # Section 4.1
   balance: true
   balance_max_iter: 20000
   balance_unbalanced_force: 0.05
+  balance_friction: 0.3      # YADE balancing (yade_scripts/balance.py): ball friction coefficient
+  balance_damping: 0.5       # local damping of the balancing run
+  balance_wall_segments: 192 # facets of the balancing cylinder wall
+  balance_check_every: 200   # steps between rest checks
+  balance_timestep_safety: 0.5
+  balance_rest_displacement: 1.0e-3  # at rest when no ball moved more than this x r_min per check
   max_overlap: 0.02          # overlap / smaller radius allowed after balancing (soil-soil, soil-block, walls)
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
 
@@ -143,6 +151,9 @@ dst:                        # Section 5.1
   checkpoint_interval_mm: null
   gravity_m_s2: 9.81
   ring_segments: 48
+  density_scaling: false           # YADE's density scaling (docs/benchmarks.md, benchmark 7)
+  density_scaling_factor: 4.0      # target time step = this x the unscaled one
+  density_scaling_interval_steps: 50
   ke_limit_factor: 1.0
   quasi_static_inertial_limit: 5.0e-3
   quasi_static_unbalanced_limit: 0.1

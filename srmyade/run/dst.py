@@ -14,7 +14,7 @@ _log = get_logger("run")
 
 
 def _runner():
-    from srmyade.run.yade_runner import run_yade  # the lead's runner (subprocess, log, progress)
+    from srmyade.run.yade_runner import run_yade  # subprocess, log, progress, timeout
     return run_yade
 
 

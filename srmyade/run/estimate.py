@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from srmyade.yade_scripts import srm_contract as contract
+
 __all__ = ["estimate_run", "format_estimate", "paper_scale_estimate", "format_paper_scale", "THROUGHPUT"]
 
 # particle-steps per second by thread count (measured, YADE 2023.02a, CohFrict + rolling)
@@ -39,23 +41,14 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     run_dir = Path(run_dir)
     spec = json.loads((run_dir / "spec.json").read_text())
     num = spec["numerics"]
-    with np.load(run_dir / spec.get("sample", "sample.npz"), allow_pickle=False) as d:
-        rad = np.asarray(d["ball_radius"], float)
-        own = np.asarray(d["ball_owner"], int)
-        void = np.asarray(d["ball_in_void"], bool) if "ball_in_void" in d.files else np.zeros(len(rad), bool)
-    keep = {"soil": own < 0, "intact": np.ones(len(rad), bool)}.get(spec["variant"], ~void)
-    rad, own = rad[keep], own[keep]
-    mats = spec["materials"]
-    e_sb = mats["soil_block"]["young"] if np.any(own >= 0) and np.any(own < 0) else 0.0
-    dt = math.inf
-    for sel, name in ((own < 0, "soil"), (own >= 0, "block")):
-        if np.any(sel):
-            m = mats[name]
-            dt = min(dt, float(rad[sel].min()) * math.sqrt(m["density"] / max(m["young"], e_sb)))
+    with np.load(run_dir / spec["sample"], allow_pickle=False) as d:
+        sample = contract.select_variant(d, spec["variant"], str(run_dir / spec["sample"]))
+    rad = sample["radius"]
+    dt = contract.critical_timestep(rad, sample["owner"], spec["materials"], spec["variant"])
     dt *= float(num["timestep_safety"])
-    n = int(spec.get("sample_stats", {}).get("n_balls", len(rad)))
+    n = int(spec["sample_stats"]["n_balls"])
     shear = int(math.ceil(float(num["shear_displacement"]) / (float(num["shear_velocity"]) * dt)))
-    height = float(spec.get("sample_stats", {}).get("sample_height", 0.04))
+    height = float(spec["sample_stats"]["sample_height"])
     cons = int(math.ceil(CONSOLIDATION_TIME_PER_HEIGHT * height / dt))
     wall = n * (shear + cons) / _throughput(threads)
     return {"n_balls": n, "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,

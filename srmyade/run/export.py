@@ -14,17 +14,18 @@ from pathlib import Path
 
 import numpy as np
 
-from srmyade.config import VARIANTS, Config
+from srmyade.config import Config
 from srmyade.errors import InputError
 from srmyade.provenance import provenance, write_json
 from srmyade.run.materials import yade_materials
+from srmyade.yade_scripts import srm_contract as contract
 
 __all__ = ["export_dst", "export_ucs", "shear_velocity_from_inertial", "find_sample",
            "SCRIPTS", "SPEC_VERSION"]
 
-SPEC_VERSION = 1
+SPEC_VERSION = contract.SPEC_VERSION
 SCRIPTS = {"dst": "run_dst.py", "ucs": "run_ucs.py"}
-_COMMON = "srm_common.py"
+_SHARED = ("srm_common.py", "srm_contract.py")  # copied beside every script
 
 
 def shear_velocity_from_inertial(inertial_number: float, *, height: float, diameter: float,
@@ -60,16 +61,15 @@ def find_sample(sample_dir: str | Path) -> Path:
 
 def _sample_stats(path: Path, variant: str) -> dict:
     with np.load(path, allow_pickle=False) as d:
-        need = ("ball_pos", "ball_radius", "ball_owner", "box_diameter", "box_height",
-                "box_split_z", "box_floor_z")
-        miss = [k for k in need if k not in d.files]
-        if miss:
-            raise InputError(f"{path} lacks {', '.join(miss)}: rebuild it with `srmyade build`")
+        try:
+            contract.check_arrays(d.files, str(path))
+        except contract.SpecError as exc:
+            raise InputError(str(exc)) from None
         rad = np.asarray(d["ball_radius"], float)
         own = np.asarray(d["ball_owner"], int)
         void = np.asarray(d["ball_in_void"], bool) if "ball_in_void" in d.files else np.zeros(len(rad), bool)
-        keep = {"soil": own == -1, "intact": np.ones(len(rad), bool)}.get(variant, ~void)
-        soil = own == -1
+        keep = contract.variant_keep(own, void, variant)
+        soil = own == contract.SOIL
         if not np.any(keep):
             raise InputError(f"{path}: variant {variant!r} keeps no balls")
         return {
@@ -82,9 +82,21 @@ def _sample_stats(path: Path, variant: str) -> dict:
         }
 
 
+def _density_scaling(dst, sample: Path, variant: str, mats: dict) -> dict:
+    """The ``density_scaling`` block of a DST spec: target time step = factor x the unscaled one
+    (``timestep_safety`` x the P-wave critical time step of the variant's balls)."""
+    with np.load(sample, allow_pickle=False) as d:
+        balls = contract.select_variant(d, variant, str(sample))
+    dt = dst.timestep_safety * contract.critical_timestep(balls["radius"], balls["owner"], mats, variant)
+    factor = float(dst.density_scaling_factor) if dst.density_scaling else 1.0
+    return {"enabled": bool(dst.density_scaling), "timestep_factor": factor,
+            "target_timestep_s": factor * dt,
+            "update_interval_steps": int(dst.density_scaling_interval_steps)}
+
+
 def _copy_scripts(out: Path, script: str) -> None:
     src = resources.files("srmyade.yade_scripts")
-    for name in (script, _COMMON):
+    for name in (script, *_SHARED):
         with resources.as_file(src.joinpath(name)) as f:
             shutil.copyfile(f, out / name)
 
@@ -97,8 +109,8 @@ def _copy_sample(sample: Path, out: Path) -> None:
 
 
 def _check_common(variant: str, out_dir) -> None:
-    if variant not in VARIANTS:
-        raise InputError(f"unknown variant {variant!r}: use one of {', '.join(VARIANTS)}")
+    if variant not in contract.VARIANTS:
+        raise InputError(f"unknown variant {variant!r}: use one of {', '.join(contract.VARIANTS)}")
     if out_dir is None:
         raise InputError("no output directory: pass --out DIR")
 
@@ -179,7 +191,9 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
             "ke_limit_factor": dst.ke_limit_factor,
             "max_inertial_number": dst.quasi_static_inertial_limit,
             "max_unbalanced_force": dst.quasi_static_unbalanced_limit,
+            "energy_check": False, "bare_loop_steps": 0,
         },
+        "density_scaling": _density_scaling(dst, sample, variant, mats),
         "output": {"rotation_snapshots_mm": list(dst.rotation_snapshots_mm),
                    "checkpoint_minutes": dst.checkpoint_minutes,
                    "checkpoint_interval_mm": dst.checkpoint_interval_mm, "vtk": dst.vtk},
@@ -190,6 +204,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     if len(dampings) > 1:
         spec["warnings"] = [f"materials have different dampings {sorted(dampings)}; YADE's "
                             f"NewtonIntegrator has one: using {max(dampings)}"]
+    contract.check_spec(spec)
     write_json(out / "spec.json", spec)
     return out
 
@@ -240,6 +255,7 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
         "threads": threads or dst.threads,
         "provenance": provenance(cfg, sample=str(sample.resolve())),
     }
+    contract.check_spec(spec)
     write_json(out / "spec.json", spec)
     return out
 

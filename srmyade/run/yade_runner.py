@@ -21,16 +21,16 @@ import subprocess
 import threading
 import time
 from collections import deque
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Sequence
 
 from srmyade.errors import DivergenceError, YadeError, YadeNotFound, YadeTimeout
 from srmyade.progress import get_logger, progress
+from srmyade.yade_scripts import srm_contract as contract
 
 __all__ = ["find_yade", "yade_version", "run_yade", "log_tail", "DIVERGED_EXIT_CODE"]
 
-DIVERGED_EXIT_CODE = 3
-_PROGRESS = re.compile(r"^SRMYADE_PROGRESS\s+([-+0-9.eE]+)\s*(.*)$")
+DIVERGED_EXIT_CODE = contract.EXIT_DIVERGED
 _log = get_logger("run")
 
 
@@ -90,7 +90,8 @@ def _read_summary(run_dir: Path) -> dict:
 def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 2,
              timeout_s: float | None = None, show_progress: bool = True,
              args: Sequence[str] = (), log_name: str = "yade.log",
-             env: dict | None = None) -> dict:
+             env: dict | None = None,
+             on_progress: Callable[[float, str], None] | None = None) -> dict:
     """Run ``yade -n -j threads -x script [args]`` in ``run_dir``.
 
     Parameters
@@ -111,6 +112,8 @@ def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 
         Log file written in ``run_dir`` (everything YADE prints).
     env : dict, optional
         Extra environment variables.
+    on_progress : callable, optional
+        Called with ``(fraction, message)`` for every progress line (batch progress display).
 
     Returns
     -------
@@ -157,18 +160,19 @@ def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 
             for line in proc.stdout:
                 log.write(line)
                 log.flush()
-                m = _PROGRESS.match(line.strip())
-                if m and bar is not None:
-                    try:
-                        frac = min(max(float(m.group(1)), 0.0), 1.0)
-                    except ValueError:
+                parsed = contract.parse_progress(line)
+                if parsed and (bar is not None or on_progress is not None):
+                    frac, message = parsed
+                    if on_progress is not None:
+                        on_progress(frac, message)
+                    if bar is None:
                         continue
                     step = int(frac * 1000) - state["done"]
                     if step > 0:
                         bar.update(step)
                         state["done"] += step
-                    if m.group(2):
-                        bar.set_postfix_str(m.group(2)[:40], refresh=False)
+                    if message:
+                        bar.set_postfix_str(message[:40], refresh=False)
 
         reader = threading.Thread(target=pump, daemon=True)
         reader.start()

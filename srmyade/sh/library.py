@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -86,7 +86,7 @@ class Library:
         c = self.real_coeffs(k) if real_size else self.coeffs[k]
         return reconstruct_mesh(c, lmax_grid=lmax_grid)
 
-    def truncated(self, degree: int) -> "Library":
+    def truncated(self, degree: int) -> Library:
         """The same library with coefficients truncated/padded to ``degree`` (descriptors kept)."""
         return Library(truncate(self.coeffs, degree), degree, self.D_mm.copy(), list(self.names),
                        self.descriptors.copy(), self.scale_mm.copy(), dict(self.metadata))

@@ -1,8 +1,8 @@
 """Find and load block meshes (STL/PLY/OBJ/OFF) given files or directories."""
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from srmyade.errors import InputError
 

@@ -1,8 +1,8 @@
 """Libraries from data: SH fits of block meshes, or NIST/VCCTL ``.anm`` files."""
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from srmyade.errors import InputError
 from srmyade.progress import get_logger, progress

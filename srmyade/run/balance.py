@@ -1,0 +1,77 @@
+"""YADE balancing of an assembled sample (``yade_scripts/balance.py``): the run stage drives
+YADE, the pack stage only produces arrays (``pack.build_sample(..., balance=balance_sample)``)."""
+from __future__ import annotations
+
+import shutil
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from srmyade.provenance import write_json
+from srmyade.run.materials import young_from_pfc
+from srmyade.run.yade_runner import run_yade
+from srmyade.yade_scripts import srm_contract as contract
+
+__all__ = ["balance_sample"]
+
+
+def _kabsch(a, b):
+    """Rotation R and translation t with b ~ R a + t (least squares)."""
+    ca, cb = a.mean(0), b.mean(0)
+    u, _, vt = np.linalg.svd((a - ca).T @ (b - cb))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    R = vt.T @ np.diag([1, 1, d]) @ u.T
+    return R, cb - R @ ca
+
+
+def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
+    """Relax the assembly in YADE (``yade_scripts/balance.py``) with contacts as stiff as the
+    DST's; return updated arrays and the YADE summary.
+
+    Blocks move as rigid clumps: their poses and fracture boxes follow (Kabsch fit of each
+    block's balls). The run stops once the largest overlap (``penetrationDepth`` / smaller radius
+    over all interactions) is within ``sample.max_overlap`` and the unbalanced force below
+    ``sample.balance_unbalanced_force``, or at ``sample.balance_max_iter``. After the geometric
+    relaxation this is a check that the sample rests under the test stiffness.
+    """
+    work = Path(work_dir)
+    work.mkdir(parents=True, exist_ok=True)
+    for name in ("balance.py", "srm_contract.py"):
+        with resources.as_file(resources.files("srmyade.yade_scripts").joinpath(name)) as f:
+            shutil.copy(f, work / name)
+    np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"], ball_radius=arrays["ball_radius"],
+             ball_owner=arrays["ball_owner"])
+    m = cfg.materials
+    e_star = max(m.soil.young_mpa, m.block.young_mpa, m.soil_block.young_mpa, m.clump.young_mpa)
+    sc = cfg.sample
+    spec = {
+        "spec_version": contract.SPEC_VERSION, "test": "balance", "sample": "sample.npz",
+        "box_diameter": float(arrays["box_diameter"]), "box_height": float(arrays["box_height"]),
+        "young": young_from_pfc(e_star * 1e6), "wall_young": m.wall_young_mpa * 1e6,
+        "density_soil": m.soil.density_kg_m3, "density_block": m.block.density_kg_m3,
+        "friction": sc.balance_friction, "damping": sc.balance_damping,
+        "max_iter": sc.balance_max_iter, "unbalanced_force": sc.balance_unbalanced_force,
+        "max_overlap": sc.max_overlap, "check_every": sc.balance_check_every,
+        "timestep_safety": sc.balance_timestep_safety, "wall_segments": sc.balance_wall_segments,
+        "rest_displacement": sc.balance_rest_displacement}
+    write_json(work / "balance_spec.json", contract.check_spec(spec))
+    summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
+                       timeout_s=cfg.dst.timeout_s)
+    new = np.load(work / "balanced.npz")["ball_pos"]
+    out = dict(arrays)
+    out["ball_pos"] = new
+    owner = arrays["ball_owner"]
+    K = len(arrays["block_size_mm"])
+    bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
+    fc, fr = arrays["frac_center_world"].copy(), arrays["frac_rotation_world"].copy()
+    for k in range(K):
+        sel = owner == k
+        Rk, tk = _kabsch(arrays["ball_pos"][sel], new[sel])
+        bp[k] = Rk @ bp[k] + tk
+        br[k] = Rk @ br[k]
+        fsel = arrays["frac_block"] == k
+        fc[fsel] = fc[fsel] @ Rk.T + tk
+        fr[fsel] = np.einsum("ij,njk->nik", Rk, fr[fsel])
+    out.update(block_pos=bp, block_rotation=br, frac_center_world=fc, frac_rotation_world=fr)
+    return out, summary

@@ -1,0 +1,298 @@
+"""The run-directory contract between the srmyade front-end and its YADE scripts.
+
+One definition, used on both sides: the front-end imports it as
+``srmyade.yade_scripts.srm_contract`` (export, estimate, sample I/O, post-processing) and the
+exporter copies it into every run directory, where ``srm_common.py``, ``run_dst.py``,
+``run_ucs.py`` and ``balance.py`` import it. Standard library and numpy only (no yade), so it
+is tested without YADE.
+
+Contents: the variant names and ``SOIL`` owner, the exit codes, the progress protocol, the
+``sample.npz`` arrays, the ``spec.json`` schemas (every key explicit; :func:`check_spec` rejects
+a missing or unknown key), :func:`select_variant` (the ball set of a variant),
+:func:`critical_timestep` and :func:`peak_of` (the peak of a shear curve and whether it is the
+end of the test).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SPEC_VERSION = 2
+FORMAT_VERSION = 1  # sample.npz
+VARIANTS = ("fractured", "intact", "unbreakable", "soil")
+SOIL = -1
+
+EXIT_OK = 0
+EXIT_BAD_RUN_DIR = 2
+EXIT_DIVERGED = 3
+
+PROGRESS_PREFIX = "SRMYADE_PROGRESS"
+
+BOX_ARRAYS = ("box_diameter", "box_height", "box_split_z", "box_floor_z")
+BALL_ARRAYS = ("ball_pos", "ball_radius", "ball_owner")
+REQUIRED_ARRAYS = ("format_version",) + BALL_ARRAYS + ("bonds", "block_size_mm") + BOX_ARRAYS
+
+# A peak whose shear displacement lies in the last PEAK_AT_END_FRACTION of the test is not a
+# peak: the curve still rises (or is flat) at the end and the value is a lower bound.
+PEAK_AT_END_FRACTION = 0.05
+
+
+class SpecError(Exception):
+    """A run directory is incomplete or inconsistent; the message names the fix."""
+
+
+# --------------------------------------------------------------------------- progress
+def format_progress(fraction: float, message: str) -> str:
+    """One progress line: ``SRMYADE_PROGRESS <fraction 0..1> <message>``."""
+    return "%s %.4f %s" % (PROGRESS_PREFIX, min(max(float(fraction), 0.0), 1.0), message)
+
+
+def parse_progress(line: str):
+    """``(fraction, message)`` of a progress line, or None for any other line."""
+    parts = line.strip().split(None, 2)
+    if len(parts) < 2 or parts[0] != PROGRESS_PREFIX:
+        return None
+    try:
+        frac = float(parts[1])
+    except ValueError:
+        return None
+    if not math.isfinite(frac):
+        return None
+    return min(max(frac, 0.0), 1.0), (parts[2] if len(parts) > 2 else "")
+
+
+# --------------------------------------------------------------------------- spec schemas
+MATERIAL_KEYS = ("young", "poisson", "friction_angle", "density", "eta_roll", "alpha_kr",
+                 "rolling", "damping", "pfc")
+BOND_KEYS = ("normal_cohesion", "shear_cohesion")
+WALL_KEYS = ("young", "poisson", "friction_angle", "density")
+MATERIALS = {"soil": MATERIAL_KEYS, "block": MATERIAL_KEYS + BOND_KEYS,
+             "soil_block": MATERIAL_KEYS, "clump": MATERIAL_KEYS, "wall": WALL_KEYS}
+
+DST_NUMERICS = (
+    "timestep_safety", "damping", "gravity", "servo_gain", "servo_max_velocity",
+    "servo_integral_gain", "stress_tolerance", "consolidation_unbalanced",
+    "max_consolidation_steps", "shear_displacement", "shear_velocity",
+    "shear_velocity_from_inertial", "inertial_number", "record_interval",
+    "servo_interval_steps", "crack_interval_steps", "patch_interval_steps",
+    "check_interval_steps", "ke_limit_factor", "max_inertial_number", "max_unbalanced_force",
+    "energy_check", "bare_loop_steps")
+DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interval_mm", "vtk")
+# YADE's own mass scaling: GlobalStiffnessTimeStepper(densityScaling=True, targetDt) +
+# NewtonIntegrator.densityScaling; bodies whose own time step is below the target get heavier
+# inertia (accelerations x densityScaling <= 1; their weight is unchanged)
+DENSITY_SCALING = ("enabled", "timestep_factor", "target_timestep_s", "update_interval_steps")
+UCS_NUMERICS = ("timestep_safety", "damping", "gravity", "rate", "max_strain",
+                "record_interval_steps", "crack_interval_steps", "post_peak_drop")
+
+# section -> keys (None: a free-form section, e.g. provenance); keys ending in "?" are optional
+DST_SPEC = {"spec_version": (), "test": (), "variant": (), "normal_stress_kpa": (),
+            "normal_stress_pa": (), "sample": (), "materials": MATERIALS,
+            "box": ("ring_segments",), "numerics": DST_NUMERICS, "output": DST_OUTPUT,
+            "density_scaling": DENSITY_SCALING,
+            "threads": (), "sample_stats": None, "provenance": None, "warnings?": None}
+UCS_SPEC = {"spec_version": (), "test": (), "variant": (), "block": (), "sample": (),
+            "materials": MATERIALS, "numerics": UCS_NUMERICS, "threads": (),
+            "provenance": None, "warnings?": None}
+BALANCE_SPEC = {"spec_version": (), "test": (), "sample": (), "box_diameter": (),
+                "box_height": (), "young": (), "wall_young": (),
+                "density_soil": (), "density_block": (), "friction": (), "damping": (),
+                "max_iter": (), "unbalanced_force": (), "max_overlap": (), "check_every": (),
+                "timestep_safety": (), "wall_segments": (), "rest_displacement": ()}
+SCHEMAS = {"dst": DST_SPEC, "ucs": UCS_SPEC, "balance": BALANCE_SPEC}
+
+
+def _check_keys(where: str, data, keys) -> None:
+    if not isinstance(data, dict):
+        raise SpecError("spec.json %s must be an object; re-export the run directory" % where)
+    if isinstance(keys, dict):
+        need = {k.rstrip("?"): v for k, v in keys.items()}
+        required = [k.rstrip("?") for k in keys if not k.endswith("?")]
+    else:
+        need = {k: () for k in keys}
+        required = list(keys)
+    missing = [k for k in required if k not in data]
+    unknown = [k for k in data if k not in need]
+    if missing or unknown:
+        parts = []
+        if missing:
+            parts.append("missing %s" % ", ".join(missing))
+        if unknown:
+            parts.append("unknown %s" % ", ".join(unknown))
+        raise SpecError("spec.json %s: %s; re-export the run directory with the srmyade that "
+                        "runs it (spec_version %d)" % (where or "top level", "; ".join(parts),
+                                                       SPEC_VERSION))
+    for k, sub in need.items():
+        if k in data and sub:
+            _check_keys((where + "." if where else "") + k, data[k], sub)
+
+
+def check_spec(spec: dict) -> dict:
+    """Check a spec against its schema (``SCHEMAS[spec["test"]]``); return it unchanged.
+
+    Raises
+    ------
+    SpecError
+        Unknown test or variant, wrong spec version, a missing or unknown key (with its path),
+        a non-positive normal stress.
+    """
+    if not isinstance(spec, dict) or spec.get("test") not in SCHEMAS:
+        raise SpecError("spec.json test = %r: must be one of %s"
+                        % (spec.get("test") if isinstance(spec, dict) else None,
+                           ", ".join(SCHEMAS)))
+    if spec.get("spec_version") != SPEC_VERSION:
+        raise SpecError("spec.json spec_version = %r, these scripts read %d: re-export the run "
+                        "directory" % (spec.get("spec_version"), SPEC_VERSION))
+    _check_keys("", spec, SCHEMAS[spec["test"]])
+    if spec["test"] != "balance" and spec["variant"] not in VARIANTS:
+        raise SpecError("spec.json variant = %r: must be one of %s"
+                        % (spec["variant"], ", ".join(VARIANTS)))
+    if spec["test"] == "dst" and not float(spec["normal_stress_pa"]) > 0:
+        raise SpecError("spec.json normal_stress_pa = %r: must be > 0 (Pa)"
+                        % spec["normal_stress_pa"])
+    return spec
+
+
+# --------------------------------------------------------------------------- sample arrays
+def check_arrays(files, path: str, need=BALL_ARRAYS + BOX_ARRAYS) -> None:
+    """SpecError naming the arrays of ``need`` missing from ``files`` (an npz's names)."""
+    miss = [k for k in need if k not in files]
+    if miss:
+        raise SpecError("%s lacks arrays %s; rebuild the sample with `srmyade build`"
+                        % (path, ", ".join(miss)))
+
+
+def variant_keep(owner, in_void, variant: str):
+    """Balls a variant keeps: soil only (``soil``), every ball (``intact``), else the balls
+    outside fracture voids."""
+    owner = np.asarray(owner)
+    if variant == "soil":
+        return owner == SOIL
+    if variant == "intact":
+        return np.ones(len(owner), bool)
+    if variant in ("fractured", "unbreakable"):
+        return ~np.asarray(in_void, bool)
+    raise SpecError("unknown variant %r: must be one of %s" % (variant, ", ".join(VARIANTS)))
+
+
+def select_variant(arrays, variant: str, path: str = "sample.npz") -> dict:
+    """Ball set of one variant.
+
+    Parameters
+    ----------
+    arrays : mapping
+        ``sample.npz`` arrays (an ``NpzFile`` or a dict).
+    variant : str
+        ``fractured`` (void balls dropped, ``bonds``), ``intact`` (all balls, ``bonds_intact``),
+        ``unbreakable`` (void balls dropped, no bonds: the blocks become clumps), ``soil``
+        (only owner -1 balls).
+    path : str
+        Named in error messages.
+
+    Returns
+    -------
+    dict
+        ``pos (n,3)``, ``radius (n)``, ``owner (n)``, ``bonds (m,2)`` re-indexed into the kept
+        balls (unique pairs inside one block), ``dropped_bonds`` (pairs across blocks or with
+        soil that were removed), ``index (n)`` (row in the file), and the box scalars.
+
+    Raises
+    ------
+    SpecError
+        Missing arrays, inconsistent lengths, non-finite positions, bonds out of range or on
+        balls the variant drops.
+    """
+    files = list(arrays.files) if hasattr(arrays, "files") else list(arrays)
+    check_arrays(files, path)
+    pos = np.asarray(arrays["ball_pos"], float)
+    rad = np.asarray(arrays["ball_radius"], float)
+    own = np.asarray(arrays["ball_owner"], int)
+    n = len(rad)
+    if pos.shape != (n, 3) or own.shape != (n,):
+        raise SpecError("%s: ball_pos, ball_radius and ball_owner disagree in length" % path)
+    if not (np.all(np.isfinite(pos)) and np.all(rad > 0)):
+        raise SpecError("%s: ball positions must be finite and radii > 0" % path)
+    void = np.asarray(arrays["ball_in_void"], bool) if "ball_in_void" in files else np.zeros(n, bool)
+    keep = variant_keep(own, void, variant)
+    if variant == "intact":
+        key = "bonds_intact" if "bonds_intact" in files else "bonds"
+        pairs = np.asarray(arrays[key], int).reshape(-1, 2)
+    elif variant == "fractured" and "bonds" in files:
+        pairs = np.asarray(arrays["bonds"], int).reshape(-1, 2)
+    else:
+        pairs = np.zeros((0, 2), int)
+    if len(pairs) and (pairs.min() < 0 or pairs.max() >= n):
+        raise SpecError("%s: bond indices outside 0..%d" % (path, n - 1))
+    if len(pairs):
+        ok = keep[pairs[:, 0]] & keep[pairs[:, 1]]
+        if not np.all(ok):
+            raise SpecError("%s: %d bonds of variant %s reference balls that the variant drops "
+                            "(ball_in_void); rebuild the sample" % (path, int((~ok).sum()), variant))
+        same = (own[pairs[:, 0]] == own[pairs[:, 1]]) & (own[pairs[:, 0]] >= 0)
+        same &= pairs[:, 0] != pairs[:, 1]
+    else:
+        same = np.zeros(0, bool)
+    index = np.flatnonzero(keep)
+    new = -np.ones(n, int)
+    new[index] = np.arange(len(index))
+    bonds = new[pairs[same]] if len(pairs) else np.zeros((0, 2), int)
+    if len(bonds):  # unique unordered pairs
+        bonds = np.unique(np.sort(bonds, axis=1), axis=0)
+    out = {"pos": pos[index], "radius": rad[index], "owner": own[index], "bonds": bonds,
+           "dropped_bonds": int(len(pairs) - int(same.sum())), "index": index}
+    out.update({k: float(arrays[k]) for k in BOX_ARRAYS})
+    return out
+
+
+# --------------------------------------------------------------------------- numerics
+def critical_timestep(radius, owner, materials: dict, variant: str) -> float:
+    """P-wave critical time step of the stiffest ball: min r sqrt(rho / E_eff) (s).
+
+    ``E_eff`` is the largest YADE modulus a ball meets: its own material's (``soil``; block
+    balls ``clump`` for ``unbreakable``, else ``block``) and, when both soil and block balls are
+    present, the soil-block pair modulus. Same formula as ``utils.PWaveTimeStep``.
+    """
+    rad, own = np.asarray(radius, float), np.asarray(owner, int)
+    has_soil, has_blocks = bool(np.any(own == SOIL)), bool(np.any(own >= 0))
+    e_sb = float(materials["soil_block"]["young"]) if (has_soil and has_blocks) else 0.0
+    block_mat = "clump" if variant == "unbreakable" else "block"
+    out = math.inf
+    for sel, name in ((own == SOIL, "soil"), (own >= 0, block_mat)):
+        if np.any(sel):
+            m = materials[name]
+            e = max(float(m["young"]), e_sb)
+            out = min(out, float(np.min(rad[sel])) * math.sqrt(float(m["density"]) / e))
+    return out
+
+
+def peak_of(shear_disp_mm, shear_stress_kpa, target_mm=None) -> dict:
+    """Peak of a τ–δ curve: the first maximum, and whether it is really the end of the test.
+
+    Parameters
+    ----------
+    shear_disp_mm, shear_stress_kpa : array_like
+        The curve in record order (non-finite τ ignored).
+    target_mm : float, optional
+        The test's shear displacement; default the last record's.
+
+    Returns
+    -------
+    dict
+        ``index`` (into the inputs; -1 if no finite τ), ``shear_stress_kpa``,
+        ``shear_disp_mm``, ``at_end``: True when the maximum lies within the last
+        :data:`PEAK_AT_END_FRACTION` of the shear displacement (the curve still rises or is flat
+        at the end, so the value is the end value, a lower bound of the strength).
+    """
+    d = np.asarray(shear_disp_mm, float)
+    t = np.asarray(shear_stress_kpa, float)
+    ok = np.isfinite(t) & np.isfinite(d)
+    if not np.any(ok):
+        return {"index": -1, "shear_stress_kpa": float("nan"), "shear_disp_mm": float("nan"),
+                "at_end": False}
+    k = int(np.flatnonzero(ok)[np.argmax(t[ok])])
+    d0, d1 = float(d[ok][0]), float(d[ok][-1])
+    end = float(target_mm) if target_mm is not None else d1
+    at_end = bool(d[k] >= end - PEAK_AT_END_FRACTION * (end - d0) - 1e-12)
+    return {"index": k, "shear_stress_kpa": float(t[k]), "shear_disp_mm": float(d[k]),
+            "at_end": at_end}
