@@ -5,7 +5,11 @@ pressed together, with fractures) is written as a TIFF first; then the CLI runs
 in a child process so that its wall time and peak resident memory (ru_maxrss)
 are its own. Per-stage times come from ``ct_summary.json``.
 
-Usage: python benchmarks/bench_ct.py [--blocks 60] [--shape 475 512 512] [--out DIR]
+With ``--thin`` the phantom is the issue-21 case: 10 pressed pairs of unequal blocks
+(D2/D1 = 0.5-0.85), fractures 0.8-3 mm thick, 1-3 per block, half of them parallel pairs
+1-4 voxels apart; fracture recall/precision and pair volume errors are printed too.
+
+Usage: python benchmarks/bench_ct.py [--blocks 60] [--shape 475 512 512] [--thin] [--out DIR]
 """
 from __future__ import annotations
 
@@ -27,6 +31,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=2021)
     ap.add_argument("--out", default=None)
     ap.add_argument("--no-roundness", action="store_true", help="skip roundness in blocks.csv")
+    ap.add_argument("--thin", action="store_true", help="thin fractures, close pairs, unequal pressed pairs")
     args = ap.parse_args()
 
     from srmyade.ct import make_phantom, write_scan
@@ -35,9 +40,13 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     sp = (0.6, 0.45, 0.45)
     t0 = time.perf_counter()
+    extra = dict(n_pressed_pairs=max(1, args.blocks // 6), press=0.08, pair_size_ratio=(0.5, 0.85),
+                 fracture_min_block_mm=20.0, fractures_per_block=(1, 3), fracture_thickness_mm=(0.8, 3.0),
+                 fracture_pair_fraction=0.5, fracture_clearance_mm=2.0,
+                 fracture_length_frac=(0.3, 0.55)) if args.thin else \
+        dict(n_pressed_pairs=max(1, args.blocks // 10), fracture_min_block_mm=30.0)
     vol, sp, truth = make_phantom(tuple(args.shape), sp, n_blocks=args.blocks, seed=args.seed,
-                                  size_range_mm=(15.0, 45.0), n_pressed_pairs=max(1, args.blocks // 10),
-                                  fracture_min_block_mm=30.0, max_tries=20000)
+                                  size_range_mm=(15.0, 45.0), max_tries=20000, **extra)
     t_ph = time.perf_counter() - t0
     scan = write_scan(out / "phantom.tif", vol, sp)
     del vol
@@ -59,7 +68,29 @@ def main() -> int:
     print(f"{'peak RSS (GB)':<22}{peak_gb:>10.2f}")
     print(f"found {s['n_blocks']} blocks / {len(truth['blocks'])}, {s['n_fractures']} fractures / "
           f"{truth['n_fractures']}; threshold {s['threshold']:.0f}; cores {os.cpu_count()}")
+    if args.thin:
+        _score(out / "ct", truth)
     return 0
+
+
+def _score(ct_dir: Path, truth: dict) -> None:
+    """Fracture recall/precision (>= 2 voxels thick) and pressed-pair volume errors."""
+    import numpy as np
+
+    from srmyade.ct.evaluate import match_blocks, match_fractures, read_rows
+
+    rows, frows = read_rows(ct_dir / "blocks.csv"), read_rows(ct_dir / "fractures.csv")
+    tf, fm = match_fractures(frows, truth)
+    thick = [m for f, m in zip(tf, fm) if f["thickness_vox"] >= 2.0]
+    tp = sum(m >= 0 for m in fm)
+    print(f"fractures >= 2 voxels: recall {sum(m >= 0 for m in thick)}/{len(thick)}; all: recall {tp}/{len(tf)}, "
+          f"precision {tp}/{len(frows)}")
+    errs = [float(rows[k]["volume_mm3"]) / b["volume_voxel_mm3"] - 1 for b, k in zip(truth["blocks"],
+            match_blocks(rows, truth)) if b["partner"] >= 0 and k >= 0]
+    n_pair = sum(b["partner"] >= 0 for b in truth["blocks"])
+    e = 100 * np.abs(errs)
+    print(f"pressed blocks found {len(errs)}/{n_pair}; |dV/V| mean {e.mean():.1f} %, max {e.max():.1f} %, "
+          f"within 3 %: {int((e < 3).sum())}/{n_pair}")
 
 
 if __name__ == "__main__":

@@ -34,7 +34,10 @@ from srmyade.run.export import export_dst
 def metrics(run_dir: Path) -> dict:
     """Peak, displacement at peak, dilation, cracks, steps and wall time of a finished run."""
     s = json.loads((run_dir / "summary.json").read_text())
-    ts = pd.read_csv(run_dir / "timeseries.csv")
+    ts = pd.read_csv(run_dir / "timeseries.csv") if (run_dir / "timeseries.csv").is_file() else None
+    if s["status"] != "ok" or ts is None or ts.empty:
+        return {"status": s["status"], "steps": s["steps"], "wall_s": s["wall_time_s"],
+                "dt_s": s["timestep_s"], "peak_kpa": float("nan")}
     dv = ts["vertical_disp_mm"].to_numpy()
     return {"peak_kpa": s["peak_shear_stress_kpa"], "disp_peak_mm": s["shear_disp_at_peak_mm"],
             "peak_at_end": s.get("peak_at_end"), "contraction_mm": float(max(0.0, dv[0] - dv.min())),
@@ -81,7 +84,7 @@ def main() -> None:
             continue
         m = dict(metrics(d), factor=f, variant=v, stress_kpa=s)
         ref = where.get((1.0, v, s))
-        if ref is not None and (ref / "summary.json").is_file():
+        if ref is not None and (ref / "summary.json").is_file() and m["status"] == "ok":
             r = metrics(ref)
             m["peak_err_pct"] = 100 * (m["peak_kpa"] / r["peak_kpa"] - 1)
             m["dv_end_diff_mm"] = m["dv_end_mm"] - r["dv_end_mm"]
@@ -92,7 +95,7 @@ def main() -> None:
     print(f"density scaling on {args.sample} ({args.config} preset), 1 thread per run, {args.jobs} at a time")
     print(table(rows, ["variant", "stress_kpa", "factor", "dt_s", "steps", "step_ratio", "wall_s",
                        "speed_up", "peak_kpa", "peak_err_pct", "disp_peak_mm", "peak_at_end",
-                       "contraction_mm", "dv_end_mm", "dv_end_diff_mm", "cracks", "cracks_ref"]))
+                       "contraction_mm", "dv_end_mm", "dv_end_diff_mm", "cracks", "cracks_ref", "status"]))
 
 
 if __name__ == "__main__":

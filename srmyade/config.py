@@ -265,6 +265,9 @@ class Material:
 
 @dataclass
 class MaterialsConfig:
+    profile: str = f("table3", choices=("table3",),
+                     doc="which micro-parameters: table3 = the paper's PFC numbers mapped to YADE, "
+                         "not calibrated for YADE's laws (recorded in spec.json, summary.json, report)")
     soil: Material = field(default_factory=lambda: Material(1850.0, 0.2, 10.0, 0.5, 0.5, 0.05))
     block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.0, 1.5, 1.5))
     soil_block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.10))

@@ -151,9 +151,10 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
     Returns
     -------
     dict
-        Run directory name -> summary (with ``status`` and, for failures, ``error`` holding the
-        message and log tail).
+        Run directory name (``parent/name`` where two share a name) -> summary (with
+        ``status`` and, for failures, ``error`` holding the message and log tail).
     """
+    names = _run_names(run_dirs)
     if scheduler:
         try:
             from distributed import Client
@@ -166,18 +167,24 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
     else:
         from srmyade.run.batch_progress import BatchProgress
 
-        names = [Path(d).name for d in run_dirs]
         with BatchProgress(names, jobs=jobs, enabled=show_progress and not progress_disabled()) as bp:
-            def one(d: Path) -> dict:
-                bp.start(d.name)
+            def one(item: tuple[str, Path]) -> dict:
+                name, d = item
+                bp.start(name)
                 res = _run_one(str(d), threads=threads, timeout_s=timeout_s, show_progress=False,
-                               on_progress=lambda f, msg, n=d.name: bp.update(n, f, msg))
-                bp.finish(d.name, str(res.get("status", "?")))
+                               on_progress=lambda f, msg: bp.update(name, f, msg))
+                bp.finish(name, str(res.get("status", "?")))
                 return res
 
             with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-                results = list(pool.map(one, [Path(d) for d in run_dirs]))
-    return {Path(d).name: r for d, r in zip(run_dirs, results)}
+                results = list(pool.map(one, zip(names, [Path(d) for d in run_dirs])))
+    return dict(zip(names, results))
+
+
+def _run_names(run_dirs: list[Path]) -> list[str]:
+    """Run directory names, with the parent folder added where two runs share a name."""
+    base = [Path(d).name for d in run_dirs]
+    return [b if base.count(b) == 1 else f"{Path(d).parent.name}/{b}" for b, d in zip(base, run_dirs)]
 
 
 def _run_one(run_dir: str, *, threads: int, timeout_s: float | None, show_progress: bool,
@@ -318,6 +325,9 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
                             forced="runs" in ledger.force or key in ledger.force)
         run_hashes[key] = h
     if todo:
+        # longest runs first (the shear velocity grows with sqrt(sigma): low stresses take the most
+        # steps), so that the last runs of the batch are the short ones and no core idles long
+        todo.sort(key=lambda d: json.loads((d / "spec.json").read_text())["normal_stress_pa"])
         n_jobs = jobs or cfg.dst.jobs
         echo(f"[runs] {len(todo)} direct shear run(s), {n_jobs} at a time"
              + (f" on {scheduler}" if scheduler else ""))

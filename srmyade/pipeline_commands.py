@@ -62,8 +62,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     d = sub.add_parser("demo", help="the whole pipeline on the embedded demo",
                        description="The embedded demo: a CT phantom with a few blocks and fractures, "
                                    "its SH library, generated blocks and fractures, a small shear box, "
-                                   "the three variants at two normal stresses, and the report. "
-                                   "About 10 minutes on 2 cores.")
+                                   "the three variants at three normal stresses, and the report. "
+                                   "A few minutes on 2 cores (docs/demo.md).")
     add_common(d, out_default="demo-out")
     _shared(d)
     d.set_defaults(func=_demo)
@@ -91,6 +91,8 @@ def _run(cfg, args, *, phantom: bool, scan=None) -> int:
     table = strength_summary(Path(res["report"]).parent / "strength.csv")
     if table:
         print(table)
+        print(f"materials profile: {cfg.materials.profile}"
+              + (" (Table 3/4 numbers mapped to YADE, not calibrated)" if cfg.materials.profile == "table3" else ""))
     if Path(res["report"]).exists():
         print(f"report: {Path(res['report']).resolve()}")
     if failed:

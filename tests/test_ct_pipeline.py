@@ -107,7 +107,6 @@ def test_anisotropic_voxels_give_the_same_physical_volumes(tmp_path):
         segment_to_dir((vol, sp_), tmp_path / str(sp[0]), cfg=cfg)
         rows = _rows(tmp_path / str(sp[0]) / "blocks.csv")
         vols.append([float(rows[k]["volume_mm3"]) for k in _match_blocks(rows, truth)])
-        centres = [b["center_mm"] for b in truth["blocks"]]
     assert len(vols[0]) == len(vols[1]) == 4
     assert np.allclose(vols[0], vols[1], rtol=0.03), vols
 

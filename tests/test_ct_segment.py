@@ -3,8 +3,15 @@ import numpy as np
 import pytest
 from scipy import ndimage as ndi
 
-from srmyade.ct import (block_voids, container_mask, make_phantom, mask_to_mesh, median_filter_3d,
-                        segment_blocks, split_touching)
+from srmyade.ct import (
+    block_voids,
+    container_mask,
+    make_phantom,
+    mask_to_mesh,
+    median_filter_3d,
+    segment_blocks,
+    split_touching,
+)
 from srmyade.errors import InputError
 
 

@@ -112,7 +112,8 @@ def test_density_scaling_keeps_the_consolidated_column_and_raises_the_time_step(
     assert s1["density_scaling"]["scaling_min"] < 1.0  # some balls got heavier inertia
     for key in ("floor_force_kn", "normal_force_kn"):
         assert r1[key] == pytest.approx(r0[key], rel=0.01), key
-    # the weight is unchanged: floor reaction - plate force is the sample's weight in both runs
-    w0, w1 = r0["floor_force_kn"] - r0["normal_force_kn"], r1["floor_force_kn"] - r1["normal_force_kn"]
+    # the weight is unchanged: the balls push the floor down (force < 0) by the plate force plus
+    # the sample's weight, in both runs
+    w0, w1 = -r0["floor_force_kn"] - r0["normal_force_kn"], -r1["floor_force_kn"] - r1["normal_force_kn"]
     assert w0 > 0.005  # kN: the sample's weight at 100 m/s^2 (~6.6 N)
     assert w1 == pytest.approx(w0, rel=0.1)

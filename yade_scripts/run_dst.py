@@ -551,6 +551,7 @@ def summary(spec, st, status, extra=None):
     n_clumps_end = sum(1 for b in O.bodies if b is not None and b.isClump)
     out = {
         "status": status, "test": "dst", "variant": spec["variant"],
+        "materials_profile": spec["materials_profile"],
         "normal_stress_kpa": float(spec["normal_stress_pa"]) / 1e3,
         "peak_shear_stress_kpa": peak["shear_stress_kpa"],
         "shear_disp_at_peak_mm": peak["shear_disp_mm"], "peak_at_end": peak["at_end"],

@@ -125,6 +125,7 @@ def main():
     cr.close()
     c = tracker.state()["counts"] if tracker is not None else [0, 0]
     out = {"status": status, "test": "ucs", "variant": spec["variant"], "block": int(spec["block"]),
+           "materials_profile": spec["materials_profile"],
            "n_balls": st["n_balls"], "n_bonds": len(st["pairs"]),
            "peak_force_kn": peak / 1e3, "axial_disp_at_peak_mm": 1e3 * d_peak,
            "block_height_mm": 1e3 * st["height"], "cracks_tensile": c[0], "cracks_shear": c[1],

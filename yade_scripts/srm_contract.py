@@ -88,12 +88,12 @@ UCS_NUMERICS = ("timestep_safety", "damping", "gravity", "rate", "max_strain",
 
 # section -> keys (None: a free-form section, e.g. provenance); keys ending in "?" are optional
 DST_SPEC = {"spec_version": (), "test": (), "variant": (), "normal_stress_kpa": (),
-            "normal_stress_pa": (), "sample": (), "materials": MATERIALS,
+            "normal_stress_pa": (), "sample": (), "materials_profile": (), "materials": MATERIALS,
             "box": ("ring_segments",), "numerics": DST_NUMERICS, "output": DST_OUTPUT,
             "density_scaling": DENSITY_SCALING,
             "threads": (), "sample_stats": None, "provenance": None, "warnings?": None}
 UCS_SPEC = {"spec_version": (), "test": (), "variant": (), "block": (), "sample": (),
-            "materials": MATERIALS, "numerics": UCS_NUMERICS, "threads": (),
+            "materials_profile": (), "materials": MATERIALS, "numerics": UCS_NUMERICS, "threads": (),
             "provenance": None, "warnings?": None}
 BALANCE_SPEC = {"spec_version": (), "test": (), "sample": (), "box_diameter": (),
                 "box_height": (), "young": (), "wall_young": (),

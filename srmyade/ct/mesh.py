@@ -1,7 +1,7 @@
 """Surface meshes of binary masks: marching cubes in mm, watertight, outward-facing."""
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -10,7 +10,7 @@ Gaussian point-spread function and Gaussian noise is added. The ground truth
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -72,6 +72,12 @@ def _new_shape(rng, size_range, superellipsoid_fraction) -> dict:
             "rotation": _random_rotation(rng)}
 
 
+def _rescale(blk: dict, D_mm: float) -> None:
+    """Scale a block shape (in place) to the size D = l_b = ``D_mm``."""
+    blk["semi_axes_mm"] = blk["semi_axes_mm"] * (D_mm / blk["D_mm"])
+    blk["D_mm"] = float(D_mm)
+
+
 def _clear_of(blk: dict, others: list[dict], gap: float, rng) -> bool:
     pts = _surface_points(blk, rng)
     for o in others:
@@ -90,28 +96,111 @@ def _inside_container(blk: dict, centre_yx, r_in: float, height: float, margin: 
     return bool(rr.max() < r_in - margin and pts[:, 0].min() > margin and pts[:, 0].max() < height - margin)
 
 
-def _place_fractures(blk: dict, rng, n: int, min_thick: float) -> list[dict]:
+def _fracture_dims(blk: dict, rng, thickness: Sequence[float], length_frac: Sequence[float]) -> np.ndarray:
+    """Half extents (long, intermediate, short) of one cuboid fracture of a block (mm).
+
+    l_fa is ``length_frac`` times the block's l_c, l_fb = (0.45-0.8) l_fa, l_fc in ``thickness``.
+    """
+    lfa = rng.uniform(*length_frac) * 2 * blk["semi_axes_mm"][2]
+    lfb = lfa * rng.uniform(0.45, 0.8)
+    lfc = rng.uniform(*thickness)
+    return np.sort([lfa, lfb, lfc])[::-1] / 2.0
+
+
+def _directional_spacing(direction: np.ndarray, spacing: np.ndarray) -> float:
+    """Voxel size (mm) along a unit direction (z, y, x): ``sqrt(sum((n_i s_i)^2))``."""
+    return float(np.sqrt(np.sum((np.asarray(direction) * spacing) ** 2)))
+
+
+def _partner_fracture(blk: dict, centre_b: np.ndarray, half: np.ndarray, rot: np.ndarray, rng,
+                      thickness: Sequence[float], gap_vox: Sequence[float],
+                      spacing: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """A second fracture parallel to the first, ``gap_vox`` voxels away along its normal.
+
+    Returns its body-frame centre, half extents and the gap in voxels.
+    """
+    normal_b = rot[:, 2]
+    gap_v = float(rng.uniform(*gap_vox))
+    gap = gap_v * _directional_spacing(blk["rotation"] @ normal_b, spacing)
+    t2 = float(rng.uniform(*thickness))
+    scale = rng.uniform(0.7, 1.0, 2)
+    half2 = np.array([half[0] * scale[0], half[1] * scale[1], max(t2 / 2.0, 1e-3)])
+    half2[:2] = np.maximum(half2[:2], half2[2])
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    return centre_b + side * normal_b * (half[2] + gap + half2[2]), half2, gap_v
+
+
+def _box_surface_points(centre: np.ndarray, half: np.ndarray, rot: np.ndarray, n: int = 7) -> np.ndarray:
+    """Points on the six faces of a box (an n x n grid per face), in the frame of ``centre``."""
+    t = np.linspace(-1.0, 1.0, n)
+    u, v = (a.ravel() for a in np.meshgrid(t, t, indexing="ij"))
+    faces = []
+    for ax in range(3):
+        others = [i for i in range(3) if i != ax]
+        for sgn in (-1.0, 1.0):
+            q = np.zeros((u.size, 3))
+            q[:, ax] = sgn
+            q[:, others[0]], q[:, others[1]] = u, v
+            faces.append(q)
+    return centre + (np.concatenate(faces) * half) @ rot.T
+
+
+def _box_gap(c1, h1, r1, c2, h2, r2) -> float:
+    """Approximate smallest gap (mm, < 0 when overlapping) between two boxes of one frame."""
+    def dist(pts, c, h, r):
+        return _box_distance(pts, {"center_mm": c, "rotation": r, "half_extents_mm": h})
+
+    return float(min(dist(_box_surface_points(c1, h1, r1), c2, h2, r2).min(),
+                     dist(_box_surface_points(c2, h2, r2), c1, h1, r1).min()))
+
+
+def _box_inside(blk: dict, centre_b: np.ndarray, half: np.ndarray, rot: np.ndarray, limit: float = 0.8) -> bool:
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+    return bool(_norm(centre_b + corners @ rot.T, blk["semi_axes_mm"], blk["exponent"]).max() <= limit)
+
+
+def _place_fractures(blk: dict, rng, n: int, min_thick: float, *, thickness_mm: Sequence[float] | None = None,
+                     pair_fraction: float = 0.0, pair_gap_vox: Sequence[float] = (1.0, 4.0),
+                     spacing: np.ndarray | None = None, clearance_mm: float | None = None,
+                     length_frac: Sequence[float] = (0.45, 0.75)) -> list[dict]:
+    """Cuboid fractures of one block: ``n`` placements, each a single fracture or (with
+    probability ``pair_fraction``) a parallel pair ``pair_gap_vox`` voxels apart.
+
+    Random draws are made only for the options in use, so the default phantom is unchanged.
+    ``clearance_mm``: smallest box-to-box gap between placements (None: bounding spheres
+    2 mm apart, the default phantom's rule).
+    """
     out: list[dict] = []
-    semi = blk["semi_axes_mm"]
+    thickness = tuple(thickness_mm) if thickness_mm is not None else (min_thick, min_thick + 1.0)
     for _ in range(n):
         for _try in range(60):
-            lfa = rng.uniform(0.45, 0.75) * 2 * semi[2]
-            lfb = lfa * rng.uniform(0.45, 0.8)
-            lfc = rng.uniform(min_thick, min_thick + 1.0)
-            half = np.sort([lfa, lfb, lfc])[::-1] / 2.0
+            half = _fracture_dims(blk, rng, thickness, length_frac)
             rot = _random_rotation(rng)
-            centre_b = rng.uniform(-0.25, 0.25, 3) * semi
-            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-            pts_b = centre_b + corners @ rot.T
-            if _norm(pts_b, semi, blk["exponent"]).max() > 0.8:
+            centre_b = rng.uniform(-0.25, 0.25, 3) * blk["semi_axes_mm"]
+            members = [(centre_b, half, -1.0)]
+            if pair_fraction > 0 and rng.random() < pair_fraction:
+                members.append(_partner_fracture(blk, centre_b, half, rot, rng, thickness, pair_gap_vox, spacing))
+            if not all(_box_inside(blk, c, h, rot) for c, h, _g in members):
                 continue
-            ok = all(np.linalg.norm(centre_b - f["center_body_mm"]) > np.linalg.norm(half) +
-                     np.linalg.norm(f["half_extents_mm"]) + 2.0 for f in out)
+            if clearance_mm is None:   # the default phantom's rule: bounding spheres 2 mm apart
+                ok = all(np.linalg.norm(c - f["center_body_mm"]) > np.linalg.norm(h) +
+                         np.linalg.norm(f["half_extents_mm"]) + 2.0 for c, h, _g in members for f in out)
+            else:
+                ok = all(_box_gap(c, h, rot, f["center_body_mm"], f["half_extents_mm"], f["rotation_body"])
+                         >= clearance_mm for c, h, _g in members for f in out)
             if not ok:
                 continue
-            out.append({"center_body_mm": centre_b, "half_extents_mm": half, "rotation_body": rot,
-                        "center_mm": blk["center_mm"] + blk["rotation"] @ centre_b,
-                        "rotation": blk["rotation"] @ rot, "volume_mm3": float(np.prod(2 * half))})
+            first = len(out)
+            for m, (c, h, _gap_v) in enumerate(members):
+                fr = {"center_body_mm": c, "half_extents_mm": h, "rotation_body": rot,
+                      "center_mm": blk["center_mm"] + blk["rotation"] @ c,
+                      "rotation": blk["rotation"] @ rot, "volume_mm3": float(np.prod(2 * h))}
+                if spacing is not None:
+                    fr["thickness_vox"] = float(2 * h[2] / _directional_spacing(fr["rotation"][:, 2], spacing))
+                if len(members) > 1:
+                    fr["pair"] = first + (1 - m)
+                    fr["gap_vox"] = float(members[1][2])
+                out.append(fr)
             break
     return out
 
@@ -148,7 +237,11 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
                  fracture_min_block_mm: float = 22.0, fractures_per_block: Sequence[int] = (1, 2),
                  container: bool = True, wall_mm: float = 2.5, gap_mm: float = 3.0,
                  noise_sigma: float = 60.0, psf_sigma_vox: float = 0.6,
-                 levels: dict | None = None, max_tries: int = 400):
+                 levels: dict | None = None, max_tries: int = 400,
+                 fracture_thickness_mm: Sequence[float] | None = None, fracture_pair_fraction: float = 0.0,
+                 fracture_pair_gap_vox: Sequence[float] = (1.0, 4.0),
+                 pair_size_ratio: Sequence[float] | None = None, fracture_clearance_mm: float | None = None,
+                 fracture_length_frac: Sequence[float] = (0.45, 0.75)):
     """A synthetic CT scan of blocks in a foam-filled pipe, with its ground truth.
 
     Parameters
@@ -185,6 +278,25 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
         Gaussian blur (voxels) of the scanner.
     levels : dict, optional
         Grey levels ``air, foam, container, rock`` (default :data:`DEFAULT_LEVELS`).
+    max_tries : int
+        Placement attempts of blocks.
+    fracture_thickness_mm : 2 floats, optional
+        Range of the fracture thickness l_fc (mm), e.g. ``(0.8, 3.0)`` for thin
+        cracks; default: 3.5-4.5 voxels (thick enough for the 3^3 median).
+    fracture_pair_fraction : float
+        Share of fracture placements that are a parallel pair of fractures
+        ``fracture_pair_gap_vox`` voxels apart (rock bridge along their normal).
+    fracture_pair_gap_vox : 2 floats
+        Range of the rock bridge between the two fractures of a pair, in voxels
+        along their normal.
+    fracture_clearance_mm : float, optional
+        Smallest box-to-box gap between fracture placements of a block (lets two or
+        three fit); default: bounding spheres 2 mm apart.
+    fracture_length_frac : 2 floats
+        Range of a fracture's long extent l_fa as a fraction of its block's l_c.
+    pair_size_ratio : 2 floats, optional
+        Range of D2 / D1 of the two blocks of a pressed pair (e.g. ``(0.5, 0.8)``
+        for a small block pressed on a large one); default: independent sizes.
 
     Returns
     -------
@@ -198,7 +310,9 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
         voxels owned by the block; the overlap of a pressed pair is split by the
         best-fit plane of the rim where their surfaces cross, ``contact_plane``), ``partner``
         (pressed neighbour index or -1), ``fractures`` (list: ``center_mm``,
-        ``half_extents_mm``, ``rotation``, ``volume_mm3``)); ``levels``; ``container``
+        ``half_extents_mm``, ``rotation`` (column 2 = normal), ``volume_mm3``,
+        ``thickness_vox`` (l_fc in voxels along the normal), ``pair`` and
+        ``gap_vox`` for the members of a parallel pair)); ``levels``; ``container``
         (``centre_yx_mm``, ``r_in_mm``, ``r_out_mm``); ``spacing_mm``; ``seed``.
 
     Examples
@@ -218,6 +332,10 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
         raise ValueError(f"n_blocks = {n_blocks}, n_pressed_pairs = {n_pressed_pairs}: need 0 <= 2*pairs <= blocks")
     if not 0 <= press < 0.5:
         raise ValueError(f"press = {press}: must be in [0, 0.5)")
+    if fracture_thickness_mm is not None and not 0 < fracture_thickness_mm[0] <= fracture_thickness_mm[1]:
+        raise ValueError(f"fracture_thickness_mm = {fracture_thickness_mm}: needs 0 < low <= high")
+    if not 0 <= fracture_pair_fraction <= 1:
+        raise ValueError(f"fracture_pair_fraction = {fracture_pair_fraction}: must be in [0, 1]")
     if not 0 < size_range_mm[0] <= size_range_mm[1]:
         raise ValueError(f"size_range_mm = {size_range_mm}: needs 0 < low <= high")
     lv = dict(DEFAULT_LEVELS, **(levels or {}))
@@ -238,6 +356,8 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
         pair = n_pairs_done < n_pressed_pairs and len(blocks) + 2 <= n_blocks
         if pair:
             blk2 = _new_shape(rng, size_range_mm, superellipsoid_fraction)
+            if pair_size_ratio is not None:
+                _rescale(blk2, rng.uniform(*pair_size_ratio) * blk["D_mm"])
         blk["center_mm"] = np.array([rng.uniform(0, height), rng.uniform(-r_in, r_in) + centre_yx[0],
                                      rng.uniform(-r_in, r_in) + centre_yx[1]])
         if not _inside_container(blk, centre_yx, r_in, height, gap_mm, rng) or not _clear_of(blk, blocks, gap_mm, rng):
@@ -264,7 +384,11 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
         nf = 0
         if blk["D_mm"] >= fracture_min_block_mm:
             nf = int(rng.integers(fractures_per_block[0], fractures_per_block[1] + 1))
-        blk["fractures"] = _place_fractures(blk, rng, nf, max(2.0, 3.5 * smax))
+        blk["fractures"] = _place_fractures(blk, rng, nf, max(2.0, 3.5 * smax), thickness_mm=fracture_thickness_mm,
+                                            pair_fraction=fracture_pair_fraction,
+                                            pair_gap_vox=fracture_pair_gap_vox, spacing=sp,
+                                            clearance_mm=fracture_clearance_mm,
+                                            length_frac=fracture_length_frac)
 
     # ---- grey image
     yy = np.arange(shape[1]) * sp[1] - centre_yx[0]
@@ -280,7 +404,7 @@ def make_phantom(shape: Sequence[int] = (160, 160, 160), spacing_mm: Sequence[fl
     else:
         img[:] = lv["foam"]
     voxel_volume = float(np.prod(sp))
-    for k, blk in enumerate(blocks):
+    for blk in blocks:
         rad = blk["semi_axes_mm"][0] + 2 * smax
         lo = np.maximum(np.floor((blk["center_mm"] - rad) / sp).astype(int), 0)
         hi = np.minimum(np.ceil((blk["center_mm"] + rad) / sp).astype(int) + 1, shape)

@@ -5,17 +5,19 @@ import csv
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from srmyade.ct.fractures import block_voids
+from srmyade.ct.fractures import block_fractures, block_voids
 from srmyade.ct.io import check_spacing, read_scan, write_labels
-from srmyade.morphology import BLOCKS_CSV_COLUMNS, FRACTURES_CSV_COLUMNS
 from srmyade.ct.mesh import mask_to_mesh
 from srmyade.ct.segment import segment_blocks
+from srmyade.ct.threshold import void_level
 from srmyade.errors import InputError, SrmyadeError
+from srmyade.morphology import BLOCKS_CSV_COLUMNS, FRACTURES_CSV_COLUMNS
 from srmyade.progress import get_logger, progress
 from srmyade.provenance import provenance, write_json
 
@@ -133,7 +135,10 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
                          threads=threads)
     timings.update(seg.stats["timings_s"])
     shape = vol.shape
-    del vol
+    thin = bool(cfg.thin_fractures)
+    void = void_level(vol, seg.threshold) if thin else None
+    if not thin:
+        del vol
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "blocks").mkdir(exist_ok=True)
@@ -149,6 +154,9 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
     block_rows: list[dict] = []
     frac_rows: list[dict] = []
     warnings: list[str] = []
+    if seg.stats.get("layout_warning"):
+        warnings.append(seg.stats["layout_warning"])
+        _LOG.warning("ct: %s", seg.stats["layout_warning"])
     t_frac = t_mesh = t_desc = 0.0
     voxel_volume = float(np.prod(sp))
     any_decimated = False
@@ -157,8 +165,13 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
         csl, lo = _crop(blk["bbox"], shape, 2)
         solid = seg.labels[csl] == k
         t0 = time.perf_counter()
-        voids, _vinfo = block_voids(solid, sp, min_voxels=cfg.min_fracture_voxels,
-                                    min_size_mm=cfg.min_fracture_size_mm)
+        if thin:
+            voids, vinfo = block_fractures(vol[csl], solid, sp, void_level=void, min_voxels=cfg.min_fracture_voxels,
+                                           min_size_mm=cfg.min_fracture_size_mm,
+                                           sheet_depth=float(cfg.fracture_sheet_depth))
+        else:
+            voids, vinfo = block_voids(solid, sp, min_voxels=cfg.min_fracture_voxels,
+                                       min_size_mm=cfg.min_fracture_size_mm)
         from scipy import ndimage as ndi
 
         filled = ndi.binary_fill_holes(solid)
@@ -203,10 +216,14 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
                 if block_axes is not None:
                     th, ga = fracture_orientation(block_axes, faxes[0])
                     frow.update(theta_deg=float(th), gamma_deg=float(ga))
+                if "lfc_mm" in vinfo[j - 1]:   # partial-volume measurement (thin-fracture mode)
+                    frow.update({k: vinfo[j - 1][k] for k in ("lfa_mm", "lfb_mm", "lfc_mm", "volume_mm3")})
             except (SrmyadeError, ValueError) as exc:
                 warnings.append(f"block {k} fracture {j}: descriptors failed ({exc})")
             t_desc += time.perf_counter() - t0
             frac_rows.append(frow)
+    if thin:
+        del vol
     timings.update(fractures_s=t_frac, mesh_s=t_mesh, describe_s=t_desc)
     _write_csv(out / "blocks.csv", BLOCK_COLUMNS, block_rows)
     _write_csv(out / "fractures.csv", FRACTURE_COLUMNS, frac_rows)
@@ -223,10 +240,13 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
         ("otsu+local-halfway" if cfg.local_threshold else "otsu"),
         threshold_local_range=[min((b["threshold_local"] for b in seg.blocks), default=None),
                                max((b["threshold_local"] for b in seg.blocks), default=None)],
+        fractures={"method": "enclosed voids + Hessian dark sheets, partial-volume measurement" if thin
+                   else "enclosed voids of the binary block", "void_level": void},
         n_blocks=len(block_rows),
         n_fractures=len(frac_rows),
         n_components=seg.stats["n_components"],
         n_components_split=seg.stats["n_components_split"],
+        splits=seg.stats["splits"],
         n_too_small=seg.stats["n_too_small"],
         container_found=seg.stats["container_found"],
         solid_fraction=seg.stats["solid_fraction"],

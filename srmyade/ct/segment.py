@@ -9,8 +9,8 @@ filter ``D >= d_thr``.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from srmyade.ct.threshold import halfway_level, otsu_threshold
 from srmyade.errors import InputError
 from srmyade.progress import get_logger, progress
 
-__all__ = ["Segmentation", "segment_blocks", "split_touching"]
+__all__ = ["Segmentation", "segment_blocks", "split_touching", "hull_excess", "layout_warning"]
 
 _LOG = get_logger("ct")
 _FULL = np.ones((3, 3, 3), bool)
@@ -60,7 +60,10 @@ def _box_size(radius_mm: float, spacing: np.ndarray) -> tuple[int, int, int]:
 
 
 def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_distance_mm: float = 5.0,
-                   merge_ratio: float = 0.8, min_peak_mm: float = 1.0) -> tuple[np.ndarray, int]:
+                   merge_ratio: float = 0.8, min_peak_mm: float = 1.0,
+                   concavity: float | None = 0.05, seed_dynamic_mm: float | None = 1.0,
+                   crease_depth_vox: float | None = 4.0, pair_excess: float | None = 0.0,
+                   info: list | None = None) -> tuple[np.ndarray, int]:
     """Split a binary object into touching bodies by a watershed of its distance map.
 
     Parameters
@@ -77,6 +80,31 @@ def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_dista
         their two peak values: a wide neck means one body, a narrow one two.
     min_peak_mm : float
         Seeds with a distance value below this are ignored.
+    concavity : float or None
+        A wide-neck merge is refused when the union's convex-hull excess
+        (:func:`hull_excess`) exceeds both parts' by more than this: two convex
+        blocks pressed over a wide contact (a small block on a big one) stay
+        apart. None: no test (neck ratio only).
+    seed_dynamic_mm : float or None
+        Also seed every maximum of the distance map that rises at least this much
+        (mm) above the saddle to any higher one (h-maxima): the core of a small
+        block pressed on a big one, which the box of ``min_distance_mm`` misses.
+        None: box maxima only.
+    crease_depth_vox : float or None
+        A body left in one piece whose surface lies deeper than this (voxels)
+        inside its convex hull is cut along the plane of that crease
+        (:func:`_split_at_crease`). None: never.
+    pair_excess : float or None
+        The pressed-pair tests (``concavity``, ``seed_dynamic_mm``, ``crease_depth_vox``)
+        run only when the object's :func:`hull_excess` exceeds this: a convex object
+        (a single block scores below 0) cannot hold two convex blocks pressed
+        together, and its split is the plain watershed with neck merging. None:
+        always run them.
+    info : list, optional
+        Receives one dict per split pair: ``plane_area_mm2`` (contact voxel faces
+        between the two bodies), ``volume_moved_mm3`` (voxels re-assigned by the
+        contact plane), ``volumes_mm3`` of the two bodies and ``method``
+        (``watershed`` or ``crease``).
 
     Returns
     -------
@@ -98,14 +126,191 @@ def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_dista
     edt = ndi.distance_transform_edt(filled, sampling=sp).astype(np.float32)
     peak = ndi.maximum_filter(edt, size=_box_size(min_distance_mm, sp), mode="constant")
     seeds = (edt >= peak) & filled & (edt >= min_peak_mm)
+    hull = _SurfaceHull(filled, sp)
+    maybe_pair = pair_excess is None or hull.excess() > pair_excess
+    if seed_dynamic_mm is not None and maybe_pair:
+        seeds |= _dynamic_maxima(edt, seed_dynamic_mm) & (edt >= min_peak_mm)
     markers, n = ndi.label(seeds, structure=_FULL)
     if n <= 1:
-        return filled.astype(np.int32), int(filled.any())
-    regions = watershed(-edt, markers, mask=filled).astype(np.int32)
-    regions, n = _merge_wide_necks(regions, edt, n, merge_ratio)
+        regions = filled.astype(np.int32)
+    else:
+        regions = watershed(-edt, markers, mask=filled).astype(np.int32)
+        veto = concavity is not None and maybe_pair
+        regions, n = _merge_wide_necks(regions, edt, n, merge_ratio, sp if veto else None, concavity or 0.0)
+    method = "watershed"
+    if n == 1 and crease_depth_vox is not None and maybe_pair:
+        regions, n = _split_at_crease(filled, sp, crease_depth_vox, hull)
+        method = "crease"
     if n > 1:
+        before = regions
         regions = _cut_at_contact_planes(regions, filled, sp, n)
-    return regions, n
+        if info is not None:
+            info.extend(_split_quality(before, regions, sp, n, method))
+    return regions, int(n if filled.any() else 0)
+
+
+def _split_quality(before: np.ndarray, after: np.ndarray, sp: np.ndarray, n: int, method: str) -> list[dict]:
+    """Contact area, volume moved by the plane cut and body volumes of each touching pair."""
+    vox = float(np.prod(sp))
+    face = {0: sp[1] * sp[2], 1: sp[0] * sp[2], 2: sp[0] * sp[1]}
+    vols = np.bincount(after.ravel(), minlength=n + 1) * vox
+    area: dict[tuple[int, int], float] = {}
+    for ax in range(3):
+        a = np.moveaxis(after, ax, 0)
+        la, lb = a[:-1], a[1:]
+        sel = (la != lb) & (la > 0) & (lb > 0)
+        for p, q in zip(la[sel].tolist(), lb[sel].tolist()):
+            key = (min(p, q), max(p, q))
+            area[key] = area.get(key, 0.0) + face[ax]
+    out = []
+    for (i, j), a_mm2 in sorted(area.items()):
+        moved = np.count_nonzero((before != after) & ((after == i) | (after == j))) * vox
+        out.append({"bodies": [int(i), int(j)], "method": method, "plane_area_mm2": round(float(a_mm2), 2),
+                    "volume_moved_mm3": round(float(moved), 2),
+                    "volumes_mm3": [round(float(vols[i]), 1), round(float(vols[j]), 1)]})
+    return out
+
+
+def _split_at_crease(filled: np.ndarray, sp: np.ndarray, depth_vox: float,
+                     hull: _SurfaceHull | None = None) -> tuple[np.ndarray, int]:
+    """Split a waisted body with one distance-map seed along the plane of its crease.
+
+    A small flat block pressed on a big one has no distance-map maximum of its
+    own, but the union is not convex: its crease -- the surface voxels deepest
+    inside the convex hull, deeper than ``depth_vox`` voxels (a convex block's
+    surface is within about one voxel of its hull) -- rings the contact. The
+    body is cut by the best-fit plane of the crease (surface voxels at least
+    0.6 times the deepest) when that is planar and both sides hold at least
+    3 % of the volume. The deepest surface voxels sit below the line where the
+    two surfaces cross (on the flatter body's side), so the plane is then moved
+    to the wedge-shaped gap of the crease (:func:`_crease_gap_plane`), whose
+    centre is on that line. ``hull``: the object's :class:`_SurfaceHull`, if already built.
+    """
+    one = filled.astype(np.int32)
+    hull = hull if hull is not None else _SurfaceHull(filled, sp)
+    if hull.hull is None:
+        return one, 1
+    surf, eq = hull.points, hull.hull.equations
+    depth = -(surf @ eq[:, :3].T + eq[:, 3]).max(axis=1)
+    if depth.max() < depth_vox * float(sp.max()):
+        return one, 1
+    ring = surf[depth >= 0.6 * depth.max()]
+    if len(ring) < 12:
+        return one, 1
+    c = ring.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((ring - c).T))
+    if w[0] > 0.25 * w[1]:
+        return one, 1
+    normal = v[:, 0]
+    refined = _crease_gap_plane(filled, sp, c, normal, 1.5 * float(np.sqrt(((ring - c) ** 2).sum(axis=1)).max()))
+    if refined is not None:
+        c, normal = refined
+    idx = np.argwhere(filled)
+    side = (idx * sp - c) @ normal > 0
+    if min(side.mean(), 1 - side.mean()) < 0.03:
+        return one, 1
+    out = np.zeros(filled.shape, np.int32)
+    out[tuple(idx.T)] = np.where(side, 2, 1)
+    return out, 2
+
+
+def _crease_gap_plane(filled: np.ndarray, sp: np.ndarray, centre: np.ndarray, normal: np.ndarray,
+                      radius_mm: float, close_vox: float = 2.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """Best-fit plane of the gap a morphological closing fills in a crease (the two surfaces' crossing).
+
+    Parameters
+    ----------
+    filled : bool ndarray
+        The body.
+    sp : ndarray (3,)
+        Voxel size Z, Y, X in mm.
+    centre, normal : ndarray (3,)
+        First estimate of the crease plane (mm, unit normal).
+    radius_mm : float
+        Only the gap within this distance of ``centre`` (and within half of it
+        from the plane) is used: the crease, not other concavities.
+    close_vox : float
+        Radius of the closing ball, in largest voxel sizes.
+
+    Returns
+    -------
+    (centre, normal) or None
+        The refined plane (normal oriented like ``normal``), or None when the gap
+        holds fewer than 12 voxels or is not planar.
+
+    Notes
+    -----
+    The gap is a wedge between the two surfaces whose bisector is nearly
+    parallel to the plane, so its centroid lies on the crossing line, where the
+    phantom's ground truth (and the watershed cut's rim) put the contact.
+    """
+    from scipy import ndimage as ndi
+
+    r_mm = close_vox * float(sp.max())
+    semi = r_mm / sp
+    half = np.ceil(semi).astype(int)
+    zz, yy, xx = np.ogrid[tuple(slice(-h, h + 1) for h in half)]
+    ball = (zz / semi[0]) ** 2 + (yy / semi[1]) ** 2 + (xx / semi[2]) ** 2 <= 1.0
+    reach = radius_mm + r_mm
+    lo = np.maximum(np.floor((centre - reach) / sp).astype(int), 0)
+    hi = np.minimum(np.ceil((centre + reach) / sp).astype(int) + 1, filled.shape)
+    crop = filled[tuple(slice(a, b) for a, b in zip(lo, hi))]
+    pad = 2 * half
+    closed = ndi.binary_closing(np.pad(crop, [(p, p) for p in pad]), structure=ball)
+    gap = closed[tuple(slice(p, p + n) for p, n in zip(pad, crop.shape))] & ~crop
+    pts = (np.argwhere(gap) + lo) * sp
+    d = pts - centre
+    pts = pts[((d ** 2).sum(axis=1) <= radius_mm ** 2) & (np.abs(d @ normal) <= 0.5 * radius_mm)]
+    if len(pts) < 12:
+        return None
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    if w[0] > 0.25 * w[1]:
+        return None
+    n = v[:, 0] if np.dot(v[:, 0], normal) >= 0 else -v[:, 0]
+    return c, n
+
+
+def _dynamic_maxima(edt: np.ndarray, h_mm: float, step: int = 2) -> np.ndarray:
+    """Peaks of ``edt`` with a dynamic of at least ``h_mm`` (h-maxima), searched on a coarse grid.
+
+    Parameters
+    ----------
+    edt : float32 ndarray
+        Distance map (mm).
+    h_mm : float
+        Least rise above the saddle to any higher maximum.
+    step : int
+        The h-maxima transform (morphological reconstruction) runs on the
+        ``step``-fold max-pooled map. Max-pooling keeps each peak's value and
+        can only raise saddles, so every coarse h-maximum is a fine one (some
+        fine ones of dynamic close to ``h_mm`` may be missed).
+
+    Returns
+    -------
+    bool ndarray
+        The top plateau (within 0.1 % of ``h_mm``) of each peak found, at full resolution.
+    """
+    from scipy import ndimage as ndi
+    from skimage.morphology import reconstruction
+
+    pad = [(0, (-n) % step) for n in edt.shape]
+    e = np.pad(edt, pad)
+    cs = tuple(n // step for n in e.shape)
+    coarse = e.reshape(cs[0], step, cs[1], step, cs[2], step).max(axis=(1, 3, 5))
+    seed = np.maximum(coarse - np.float32(h_mm), 0).astype(np.float32)
+    rec = reconstruction(seed, coarse, method="dilation")
+    tops = (coarse - rec) >= np.float32(h_mm) * 0.999
+    lab, n = ndi.label(tops, structure=_FULL)
+    if n == 0:
+        return np.zeros(edt.shape, bool)
+    top_value = np.zeros(n + 1, np.float32)
+    np.maximum.at(top_value, lab.ravel(), coarse.ravel())
+    fine = lab
+    for ax in range(3):
+        fine = np.repeat(fine, step, axis=ax)
+    fine = fine[tuple(slice(0, m) for m in edt.shape)]
+    return (fine > 0) & (edt >= top_value[fine] - np.float32(h_mm) * 0.001)
 
 
 def _neck_values(regions: np.ndarray, edt: np.ndarray, n: int) -> dict[tuple[int, int], float]:
@@ -189,14 +394,64 @@ def _cut_pair(out, regions, surface, box, i, j, sp) -> None:
             view[(parts > 0) & (parts != int(np.argmax(sizes)) + 1)] = other
 
 
-def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float) -> tuple[np.ndarray, int]:
-    """Greedy merge of neighbouring watershed regions with a neck/peak ratio >= ``ratio``."""
+class _SurfaceHull:
+    """Convex hull of the centres of a voxel body's surface voxels (6-connected erosion), built once.
+
+    ``offset`` (voxels) is added to the indices: a crop of the body gives the same points.
+
+    Attributes
+    ----------
+    points : ndarray (N, 3)
+        Surface voxel centres in mm.
+    hull : scipy.spatial.ConvexHull or None
+        None when the points are degenerate (flat, too few).
+    volume_mm3 : float
+        Volume of the voxel body.
+    """
+
+    def __init__(self, mask: np.ndarray, sp: np.ndarray, offset: Sequence[int] = (0, 0, 0)) -> None:
+        from scipy import ndimage as ndi
+        from scipy.spatial import ConvexHull, QhullError
+
+        self.points = (np.argwhere(mask & ~ndi.binary_erosion(mask)) + np.asarray(offset, np.int64)) * sp
+        self.volume_mm3 = float(np.count_nonzero(mask) * np.prod(sp))
+        try:
+            self.hull = ConvexHull(self.points)
+        except (QhullError, ValueError):
+            self.hull = None
+
+    def excess(self) -> float:
+        """``1 - V / V_hull`` (0 when there is no hull)."""
+        if self.hull is None:
+            return 0.0
+        return float(1.0 - self.volume_mm3 / max(self.hull.volume, 1e-12))
+
+
+def hull_excess(mask: np.ndarray, spacing_mm: Sequence[float]) -> float:
+    """``1 - V / V_hull`` of a voxel body (0 for a convex body, more for a waisted pair).
+
+    The hull is that of the centres of the surface voxels, so a convex body
+    scores slightly below 0 (by about half a voxel layer).
+    """
+    return _SurfaceHull(np.asarray(mask, bool), np.asarray(spacing_mm, float)).excess()
+
+
+def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float,
+                      spacing_mm: Sequence[float] | None = None, concavity: float = 0.05) -> tuple[np.ndarray, int]:
+    """Greedy merge of neighbouring watershed regions with a neck/peak ratio >= ``ratio``.
+
+    With ``spacing_mm``, a merge is refused when the union is waisted: its
+    :func:`hull_excess` exceeds that of both parts (and 0) by more than
+    ``concavity`` -- two convex blocks pressed together over a wide contact.
+    """
     from scipy import ndimage as ndi
 
     peaks = np.zeros(n + 1, np.float64)
-    peaks[1:] = ndi.maximum(edt, regions, index=np.arange(1, n + 1))
+    inside = regions > 0
+    np.maximum.at(peaks, regions[inside], edt[inside])
     necks = _neck_values(regions, edt, n)
     parent = list(range(n + 1))
+    blocked: set[tuple[int, int]] = set()
 
     def find(i: int) -> int:
         while parent[i] != i:
@@ -204,15 +459,39 @@ def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float
             i = parent[i]
         return i
 
+    excess_of: dict[frozenset, float] = {}   # hull excess of a group of regions (groups recur)
+    boxes = ndi.find_objects(regions)
+
+    def group_excess(members: frozenset) -> float:
+        if members not in excess_of:
+            lo = [max(min(boxes[k - 1][a].start for k in members) - 1, 0) for a in range(3)]
+            hi = [max(boxes[k - 1][a].stop for k in members) + 1 for a in range(3)]
+            crop = regions[tuple(slice(a, b) for a, b in zip(lo, hi))]
+            hull = _SurfaceHull(np.isin(crop, list(members)), np.asarray(spacing_mm, float), offset=lo)
+            excess_of[members] = hull.excess()
+        return excess_of[members]
+
+    def waisted(i: int, j: int) -> bool:
+        if spacing_mm is None:
+            return False
+        roots = [find(k) for k in range(n + 1)]
+        mi = frozenset(k for k in range(1, n + 1) if roots[k] == i)
+        mj = frozenset(k for k in range(1, n + 1) if roots[k] == j)
+        e_i, e_j, e_u = (group_excess(m) for m in (mi, mj, mi | mj))
+        return e_u > max(e_i, e_j, 0.0) + concavity
+
     while True:
         best, best_pair = -1.0, None
         for (i, j), v in necks.items():
             r = v / max(min(peaks[i], peaks[j]), 1e-12)
-            if r >= ratio and r > best:
+            if r >= ratio and r > best and (i, j) not in blocked:
                 best, best_pair = r, (i, j)
         if best_pair is None:
             break
         i, j = best_pair
+        if waisted(i, j):
+            blocked.add(best_pair)
+            continue
         parent[j] = i
         peaks[i] = max(peaks[i], peaks[j])
         merged: dict[tuple[int, int], float] = {}
@@ -223,6 +502,7 @@ def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float
             key2 = (min(a2, b2), max(a2, b2))
             merged[key2] = max(merged.get(key2, 0.0), v)
         necks = merged
+        blocked = set()   # groups changed: re-test the remaining candidates
     roots = np.array([find(i) for i in range(n + 1)])
     uniq = np.unique(roots[1:])
     remap = np.zeros(n + 1, np.int32)
@@ -251,6 +531,41 @@ def _refine_halfway(grey: np.ndarray, obj: np.ndarray, exclude: np.ndarray, foot
     if level is None:
         return obj, fallback
     return near & (grey >= level), level
+
+
+def layout_warning(comp: np.ndarray, ncomp: int, *, max_fraction: float = 0.5) -> str | None:
+    """A warning when a labelled scan does not look like separate blocks in a matrix.
+
+    Parameters
+    ----------
+    comp : int ndarray
+        26-connected components of the thresholded scan (0 = background).
+    ncomp : int
+        Number of components.
+    max_fraction : float
+        A component holding more than this fraction of the scan's voxels is "most of the volume".
+
+    Returns
+    -------
+    str or None
+        The message, or None when the scan looks like blocks in foam/matrix.
+    """
+    if ncomp == 0:
+        return None
+    sizes = np.bincount(comp.ravel(), minlength=ncomp + 1)
+    big = int(np.argmax(sizes[1:])) + 1
+    share = sizes[big] / comp.size
+    faces = [comp[0], comp[-1], comp[:, 0], comp[:, -1], comp[:, :, 0], comp[:, :, -1]]
+    everywhere = all((f == big).any() for f in faces)
+    if share <= max_fraction and not everywhere:
+        return None
+    why = []
+    if share > max_fraction:
+        why.append(f"one solid component fills {100 * share:.0f} % of the scan")
+    if everywhere:
+        why.append("one solid component touches all six faces of the scan")
+    return ("the scan does not look like blocks in foam or matrix (" + "; ".join(why) +
+            "): check the threshold, crop the scan to the sample, or expect a rock mass, not blocks")
 
 
 def segment_blocks(volume: np.ndarray, spacing_mm: Sequence[float], *, median_size: int = 3,
@@ -334,12 +649,14 @@ def segment_blocks(volume: np.ndarray, spacing_mm: Sequence[float], *, median_si
     comp, ncomp = ndi.label(solid, structure=_FULL)
     del solid
     objects = ndi.find_objects(comp)
+    layout = layout_warning(comp, ncomp)
     timings["label_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     labels = np.zeros(vol.shape, np.int32)
     blocks: list[dict] = []
     n_small = n_split = 0
+    splits: list[dict] = []
     margin = 3
     dthr = float(min_block_size_mm)
     min_vox = 27
@@ -366,10 +683,13 @@ def segment_blocks(volume: np.ndarray, spacing_mm: Sequence[float], *, median_si
         if refine:
             obj, t_loc = _refine_halfway(cgrey, obj, others, fp_crop, thr)
         filled = ndi.binary_fill_holes(obj)
+        pair_info: list[dict] = []
         regions, nreg = split_touching(filled, sp, min_distance_mm=watershed_min_distance_mm,
-                                       merge_ratio=watershed_merge_ratio, min_peak_mm=max(0.1 * dthr, float(sp.min())))
+                                       merge_ratio=watershed_merge_ratio, min_peak_mm=max(0.1 * dthr, float(sp.min())),
+                                       info=pair_info)
         if nreg > 1:
             n_split += 1
+            splits.extend(dict(p, component=ci) for p in pair_info)
         for r in range(1, nreg + 1):
             body = regions == r
             solid_body, t_body = body & obj, t_loc
@@ -398,7 +718,7 @@ def segment_blocks(volume: np.ndarray, spacing_mm: Sequence[float], *, median_si
     timings["split_s"] = time.perf_counter() - t0
     stats = {"n_components": int(ncomp), "n_components_split": n_split, "n_too_small": n_small,
              "n_blocks": len(blocks), "container_found": footprint is not None,
-             "solid_fraction": frac, "timings_s": timings}
+             "solid_fraction": frac, "timings_s": timings, "splits": splits, "layout_warning": layout}
     _LOG.info("ct: %d components, %d blocks (%d split, %d below d_thr)", ncomp, len(blocks), n_split, n_small)
     return Segmentation(labels=labels, spacing_mm=tuple(float(s) for s in sp), threshold=float(thr),
                         blocks=blocks, stats=stats)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["otsu_threshold", "halfway_level"]
+__all__ = ["otsu_threshold", "halfway_level", "void_level"]
 
 
 def otsu_threshold(volume: np.ndarray, *, max_samples: int = 4_000_000) -> float:
@@ -74,3 +74,33 @@ def halfway_level(grey: np.ndarray, solid: np.ndarray, outside: np.ndarray) -> f
     if not solid.any() or not outside.any():
         return None
     return 0.5 * (float(np.median(grey[solid])) + float(np.median(grey[outside])))
+
+
+def void_level(volume: np.ndarray, threshold: float, *, max_samples: int = 4_000_000) -> float:
+    """Grey level of empty space (air in cracks), from the dark part of a scan.
+
+    Parameters
+    ----------
+    volume : ndarray
+        Grey levels (unfiltered).
+    threshold : float
+        The solid/background threshold: only voxels below it are considered.
+    max_samples : int
+        At most this many voxels (a strided subsample) are used.
+
+    Returns
+    -------
+    float
+        The median of the darker Otsu class of the below-threshold voxels (air,
+        when the scan holds air next to foam or matrix; else the darker half of
+        the matrix, a slight over-estimate of the void level).
+    """
+    step = max(1, int(np.ceil((volume.size / max_samples) ** (1.0 / 3.0))))
+    sample = np.asarray(volume[::step, ::step, ::step], dtype=np.float64).ravel()
+    low = sample[sample < threshold]
+    if low.size == 0:
+        return float(sample.min())
+    if low.min() == low.max():
+        return float(low[0])
+    cut = otsu_threshold(low.reshape(1, 1, -1), max_samples=max_samples)
+    return float(np.median(low[low <= cut]))

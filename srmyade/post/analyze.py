@@ -21,8 +21,10 @@ log = get_logger("post")
 
 STRENGTH_COLUMNS = ["variant", "cohesion_kpa", "friction_angle_deg", "r2", "n_tests",
                     "cohesion_ci_low_kpa", "cohesion_ci_high_kpa", "friction_angle_ci_low_deg",
-                    "friction_angle_ci_high_deg", "confidence", "source", "n_peak_at_end"]
-RUN_COLUMNS = ["run", "variant", "normal_stress_kpa", "status", "complete", "peak_shear_stress_kpa",
+                    "friction_angle_ci_high_deg", "confidence", "source", "n_peak_at_end",
+                    "materials_profile"]
+RUN_COLUMNS = ["run", "variant", "materials_profile", "normal_stress_kpa", "status", "complete",
+               "peak_shear_stress_kpa",
                "shear_disp_at_peak_mm", "peak_at_end", "residual_shear_stress_kpa",
                "max_contraction_mm", "shear_disp_at_max_contraction_mm", "final_vertical_disp_mm",
                "dilation_after_contraction_mm", "cracks_tensile", "cracks_shear", "cracks_total",
@@ -68,6 +70,7 @@ def strength_table(metrics: list[dict], *, confidence: float = 0.95,
         fit["variant"], fit["source"] = variant, source
         at_end = sorted(m["normal_stress_kpa"] for m in use if m["peak_at_end"])
         fit["n_peak_at_end"] = len(at_end)
+        fit["materials_profile"] = ", ".join(sorted({str(m.get("materials_profile", "lab")) for m in use}))
         if at_end:
             notes.append(f"{variant}: the Mohr-Coulomb fit used end values at "
                          f"{', '.join(f'{s:g}' for s in at_end)} kPa (τ still rising at the end of "

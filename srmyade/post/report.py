@@ -224,6 +224,12 @@ def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, l
     notes_html = ("<div class=notes><b>Notes</b><ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes)
                   + "</ul></div>") if notes else ""
     versions = html.escape(json.dumps(software_versions(), indent=2))
+    profiles = sorted({str(r.spec.get("materials_profile", "unknown (spec_version 1)")) for r in runs})
+    profile_html = (f"<p class=meta><b>Materials profile: {html.escape(', '.join(profiles))}</b>"
+                    + (" — the paper's Table 3/4 PFC numbers mapped to YADE's contact laws, <b>not "
+                       "calibrated</b> for them (Section 4.3 calibration: docs/yade.md): strengths are "
+                       "comparable between variants, not with the paper's.</p>"
+                       if profiles == ["table3"] else "</p>"))
     doc = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
@@ -233,6 +239,7 @@ def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, l
 <p class=meta>srmyade {html.escape(__version__)} · analysed {now} · {len(runs)} run(s), {n_ok} complete ·
 analysis config hash {config_hash(cfg)}{' · lab data: ' + html.escape(lab_csv) if lab_csv else ''} ·
 after Zhang, Hu, Boldini et al., Computers and Geotechnics 2021, Sections 5.1–5.3</p>
+{profile_html}
 <p class="toc"><a href="#strength">Strength</a><a href="#compare">Variants</a><a href="#figures">Figures</a>
 <a href="#runs">Runs</a><a href="#band">Band</a><a href="#provenance">Provenance</a></p>
 {notes_html}

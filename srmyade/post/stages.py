@@ -157,6 +157,7 @@ def run_metrics(run, *, residual_fraction: float = 0.10) -> dict:
     return {
         "run": run.name,
         "variant": run.variant,
+        "materials_profile": str(run.spec.get("materials_profile", "unknown")),
         "normal_stress_kpa": run.normal_stress_kpa,
         "status": run.status,
         "complete": bool(run.complete),

@@ -1,10 +1,10 @@
 # The embedded demo: the paper's materials and laws on a small box, in minutes on 2 cores.
-# Scaling (documented in docs/demo.md): box 150 x 100 mm; block sizes scaled so that
+# Scaling (documented in docs/demo.md): box 120 x 80 mm; block sizes scaled so that
 # the demo keeps blocks inside the fracture size range; soil balls scaled down with the box.
 base: paper
 name: demo
 seed: 7
-box: {diameter_mm: 150.0, height_mm: 100.0, split_height_mm: 50.0}
+box: {diameter_mm: 120.0, height_mm: 80.0, split_height_mm: 40.0}
 sh: {degree: 12, library: "ct+builtin:vcctl", degree_study_degrees: [2, 4, 6, 8, 10, 12, 15]}
 generation:
   gradation:
@@ -15,11 +15,11 @@ fractures:
   frequency_per_mm3: 2.0e-4
 block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6}
 # Porosity = 1 - (ball volume of blocks + soil) / box volume after the overlap relaxation (docs/pack.md).
-# The paper's 0.38 is out of reach here: the box is only 19 soil-ball diameters wide (a wall layer
+# The paper's 0.38 is out of reach here: the box is only 15 soil-ball diameters wide (a wall layer
 # of low density all round) and the blocks, at their ball solid fraction (0.55-0.65), take 25 % of
-# the box but hold only 14-16 % of it in balls, so 0.38 would need the soil at a solid fraction of
-# ~0.66 between them. Measured (seed 7): the lowest porosity relaxing to <= 2 % overlap is 0.462.
-soil: {radius_mm: [3.8, 4.0], target_porosity: 0.47}
+# the box but hold only 14-16 % of it in balls. Measured (seed 7): the lowest porosity relaxing to
+# <= 2 % overlap is 0.480 (the build's own advice, checked by a build at that target).
+soil: {radius_mm: [3.8, 4.0], target_porosity: 0.48}
 sample: {vbp_pct: 25.0, balance_max_iter: 4000}
 dst:
   normal_stresses_kpa: [100.0, 300.0, 500.0]
@@ -27,9 +27,16 @@ dst:
   record_interval_mm: 0.25
   jobs: 2                   # two runs at a time, one thread each (better than one run at -j2)
   threads: 1
-  # demo budget: the paper's 10 % shear strain (15 mm here) at I = 4e-3 instead of 1e-3
-  # (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %), ~1 min per run
+  # 15 % shear strain (18 mm): at the paper's 10 % (12 mm) 7 of 9 demo curves were still rising
+  # at the end (peak_at_end); in this small box the peaks come at 10-13 mm
+  shear_strain: 0.15
+  # demo budget: I = 4e-3 instead of 1e-3
+  # (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %), and YADE's density
+  # scaling at twice the unscaled time step (benchmarks/bench_dst_density_scaling.py on the demo
+  # sample: peaks within 1.1 % of the unscaled runs, 1.7x fewer steps; 4x breaks bonded blocks)
   inertial_number: 4.0e-3
   consolidation_unbalanced: 0.05
   quasi_static_inertial_limit: 1.0e-2
-  rotation_snapshots_mm: [5.0, 10.0, 15.0]
+  density_scaling: true
+  density_scaling_factor: 2.0
+  rotation_snapshots_mm: [6.0, 12.0, 18.0]

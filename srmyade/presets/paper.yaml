@@ -112,6 +112,7 @@ sample:                     # Section 4.1
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
 
 materials:                  # Tables 3 and 4
+  profile: table3           # the paper's numbers mapped to YADE terms, not calibrated (docs/yade.md)
   soil: {density_kg_m3: 1850.0, damping: 0.2, young_mpa: 10.0, poisson: 0.5, friction: 0.5,
          rolling: 0.05, bond_tensile_mpa: 0.0, bond_shear_mpa: 0.0}
   block: {density_kg_m3: 2500.0, damping: 0.2, young_mpa: 110.0, poisson: 0.5, friction: 0.65,

@@ -170,7 +170,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     spec = {
         "spec_version": SPEC_VERSION, "test": "dst", "variant": variant,
         "normal_stress_kpa": float(normal_stress_kpa), "normal_stress_pa": sigma,
-        "sample": "sample.npz", "materials": mats,
+        "sample": "sample.npz", "materials_profile": cfg.materials.profile, "materials": mats,
         "box": {"ring_segments": dst.ring_segments},
         "numerics": {
             "timestep_safety": dst.timestep_safety, "damping": max(dampings),
@@ -247,7 +247,8 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     dst = cfg.dst
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
-        "sample": "sample.npz", "materials": yade_materials(cfg.materials),
+        "sample": "sample.npz", "materials_profile": cfg.materials.profile,
+        "materials": yade_materials(cfg.materials),
         "numerics": {"timestep_safety": dst.timestep_safety, "damping": cfg.materials.block.damping,
                      "gravity": 0.0, "rate": rate_m_s, "max_strain": max_strain,
                      "record_interval_steps": 50, "crack_interval_steps": dst.crack_interval_steps,

@@ -1,0 +1,216 @@
+"""Issue 21: thin fractures, close fracture pairs, pressed pairs of unequal blocks, layout warning."""
+import hashlib
+
+import numpy as np
+import pytest
+from scipy import ndimage as ndi
+
+from srmyade.ct import make_phantom, split_touching
+from srmyade.ct.evaluate import match_fractures
+from srmyade.ct.fractures import block_fractures
+from srmyade.ct.segment import layout_warning, segment_blocks
+
+ROCK, AIR = 2600.0, 200.0
+
+
+def _grid(shape, sp):
+    return np.stack(np.meshgrid(*[np.arange(n) * s for n, s in zip(shape, sp)], indexing="ij"), -1)
+
+
+def _slab_block(sp, plates, *, shape=(50, 60, 60), noise=40.0, seed=0):
+    """A rock cube (grey ROCK) with plate voids of given (offset_mm, thickness_mm) along a tilted normal.
+
+    Exact partial volumes (occupancy of each voxel by the slab, from the signed distance),
+    a Gaussian PSF of 0.6 voxel and seeded noise, like the phantom.
+    """
+    g = _grid(shape, sp)
+    c = (np.array(shape) - 1) * sp / 2
+    n = np.array([0.3, 0.2, 0.93])
+    n /= np.linalg.norm(n)
+    h = float(np.cbrt(np.prod(sp)))
+    s = (g - c) @ n
+    in_plane = np.linalg.norm((g - c) - s[..., None] * n, axis=-1) < 7.0   # disc of radius 7 mm
+    void = np.zeros(shape, np.float32)
+    for off, t in plates:
+        occ = np.clip(0.5 - (np.abs(s - off) - t / 2) / h, 0, 1) * in_plane
+        void = np.maximum(void, occ)
+    cube = np.zeros(shape, bool)
+    cube[4:-4, 4:-4, 4:-4] = True
+    img = np.where(cube, ROCK - (ROCK - AIR) * void, 500.0).astype(np.float32)
+    img = ndi.gaussian_filter(img, 0.6)
+    img += np.random.default_rng(seed).normal(0, noise, shape).astype(np.float32)
+    return img, cube, n
+
+
+@pytest.mark.parametrize("t_vox", [1.5, 2.0, 3.0])
+def test_thin_fracture_found_with_aperture_within_one_voxel(t_vox):
+    sp = (0.6, 0.45, 0.45)
+    step = float(np.sqrt(np.sum((np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93]) * sp) ** 2)))
+    t = t_vox * step
+    img, cube, n = _slab_block(sp, [(0.0, t)])
+    lab, info = block_fractures(img, cube, sp, void_level=AIR, min_voxels=8, min_size_mm=0.8)
+    assert lab.max() == 1 and len(info) == 1
+    f = info[0]
+    assert abs(f["lfc_mm"] - t) < step                      # aperture within one voxel
+    assert abs(abs(np.dot(f["normal_zyx"], n)) - 1) < 0.02   # orientation of the plane
+    assert f["lfa_mm"] == pytest.approx(14.0, abs=1.5)       # disc of 14 mm
+    assert f["volume_mm3"] == pytest.approx(np.pi * 49 * t, rel=0.15)
+
+
+def test_two_fractures_two_voxels_apart_are_two():
+    sp = (0.5, 0.5, 0.5)
+    t = 1.0                                  # two voxels thick each, bridge of two voxels (1 mm)
+    img, cube, _n = _slab_block(sp, [(-1.0, t), (1.0, t)])
+    lab, info = block_fractures(img, cube, sp, void_level=AIR, min_voxels=8, min_size_mm=0.8)
+    assert len(info) == 2
+    assert all(abs(f["lfc_mm"] - t) < 0.5 for f in info)
+
+
+def test_block_without_fracture_gives_none():
+    sp = (0.5, 0.5, 0.5)
+    img, cube, _n = _slab_block(sp, [])
+    _lab, info = block_fractures(img, cube, sp, void_level=AIR, min_voxels=8, min_size_mm=0.8)
+    assert info == []
+
+
+def _flat_pair(sp):
+    g = _grid((70, 70, 90), sp)
+    big = np.sum(((g - [17.5, 17.5, 18.0]) / [12.0, 14.0, 14.0]) ** 2, axis=-1) <= 1
+    small = np.sum(((g - [17.5, 17.5, 33.5]) / [6.0, 6.0, 3.5]) ** 2, axis=-1) <= 1   # 2 mm pressed in
+    info = []
+    reg, nb = split_touching(big | small, sp, min_distance_mm=5.0, min_peak_mm=1.0, info=info)
+    return g, big, small, reg, nb, info
+
+
+def test_flat_block_pressed_on_big_one_is_split():
+    # no distance-map maximum of its own: the small block is split at its crease
+    sp = (0.5, 0.5, 0.5)
+    _g, big, small, reg, nb, info = _flat_pair(sp)
+    assert nb == 2 and len(info) == 1 and info[0]["method"] == "crease"
+    vols = sorted(np.bincount(reg.ravel())[1:] * 0.125)
+    assert vols[0] == pytest.approx(np.count_nonzero(small) * 0.125, rel=0.1)
+    assert vols[1] > np.count_nonzero(big & ~small) * 0.125
+
+
+def test_flat_block_pressed_on_big_one_volume_within_3pct():
+    # truth as in make_phantom: the overlap goes to the side of the best-fit plane of the rim
+    # where the two surfaces cross (here the plane x = 31.15 mm, normal +x)
+    sp = (0.5, 0.5, 0.5)
+    g, big, small, reg, _nb, _info = _flat_pair(sp)
+    t, p = np.meshgrid(np.linspace(0, 2 * np.pi, 721), np.linspace(0, np.pi, 721))
+    on_small = np.stack([17.5 + 6 * np.sin(p) * np.cos(t), 17.5 + 6 * np.sin(p) * np.sin(t),
+                         33.5 + 3.5 * np.cos(p)], -1).reshape(-1, 3)
+    on_big = np.abs(np.sum(((on_small - [17.5, 17.5, 18.0]) / [12.0, 14.0, 14.0]) ** 2, axis=-1) - 1) < 0.01
+    x_rim = on_small[on_big, 2].mean()
+    assert x_rim == pytest.approx(31.15, abs=0.05)
+    v_small_true = np.count_nonzero(small & ((g[..., 2] > x_rim) | ~big)) * 0.125
+    vols = sorted(np.bincount(reg.ravel())[1:] * 0.125)
+    assert vols[0] == pytest.approx(v_small_true, rel=0.03)
+    assert vols[1] == pytest.approx(np.count_nonzero(big | small) * 0.125 - v_small_true, rel=0.03)
+
+
+def test_split_quality_of_equal_spheres_reported():
+    sp = (0.5, 0.5, 0.5)
+    g = _grid((120, 120, 120), sp)
+    m = (np.linalg.norm(g - [30, 30, 18.0], axis=-1) <= 10) | (np.linalg.norm(g - [30, 30, 37.0], axis=-1) <= 10)
+    info = []
+    _reg, nb = split_touching(m, sp, min_distance_mm=5.0, info=info)
+    assert nb == 2 and len(info) == 1
+    a = np.pi * (100 - 9.5 ** 2)              # contact disc of radius 3.1 mm
+    assert info[0]["plane_area_mm2"] == pytest.approx(a, rel=0.3)
+    v = info[0]["volumes_mm3"]
+    assert v[0] == pytest.approx(v[1], rel=0.02)
+
+
+def test_sheet_test_on_candidate_voxels_equals_whole_crop():
+    # the Hessian filtered in the candidates' padded box only gives the whole crop's values there
+    from srmyade.ct.fractures import _hessian_dark_sheet
+
+    sp = (0.6, 0.45, 0.45)
+    img, _cube, _n = _slab_block(sp, [(0.0, 1.0)], shape=(40, 44, 48))
+    where = np.zeros(img.shape, bool)
+    where[12:20, 15:30, 20:26] = img[12:20, 15:30, 20:26] < 2000.0
+    assert 0 < where.sum() < where.size // 20
+    full = _hessian_dark_sheet(img, sp, 0.42)
+    part = _hessian_dark_sheet(img, sp, 0.42, where=where)
+    np.testing.assert_array_equal(part, full[where])
+    assert _hessian_dark_sheet(img, sp, 0.42, where=np.zeros(img.shape, bool)).size == 0
+
+
+def test_coarse_h_maxima_are_full_resolution_ones():
+    # a 3 mm sphere pressed on a 9 mm one: its EDT peak (dynamic ~2.6 mm) is found on the 2x grid,
+    # at the same voxels as by the full-resolution h-maxima; the big one's peak too, nothing else
+    from skimage.morphology import reconstruction
+
+    from srmyade.ct.segment import _dynamic_maxima
+
+    sp = np.array([0.5, 0.5, 0.5])
+    g = _grid((60, 60, 70), sp)
+    body = (np.linalg.norm(g - [15, 15, 13.0], axis=-1) <= 9) | (np.linalg.norm(g - [15, 15, 24.5], axis=-1) <= 3)
+    edt = ndi.distance_transform_edt(body, sampling=sp).astype(np.float32)
+    coarse = _dynamic_maxima(edt, 1.0)
+    rec = reconstruction(np.maximum(edt - 1.0, 0).astype(np.float32), edt, method="dilation")
+    fine = (edt - rec) >= 0.999
+    lab, n = ndi.label(coarse, structure=np.ones((3, 3, 3), bool))
+    assert n == 2 and not (coarse & ~fine).any()
+    peaks = sorted(float(edt[lab == k].max()) for k in (1, 2))
+    assert peaks == pytest.approx([3.0, 9.0], abs=0.3)
+
+
+def test_convex_block_skips_pair_tests_with_same_result():
+    # a tilted long box gives several distance-map seeds; it is convex (hull excess < 0), so the
+    # pressed-pair tests are skipped, and running them anyway changes nothing
+    from srmyade.ct.segment import _FULL, _box_size, hull_excess
+
+    sp = (0.5, 0.5, 0.5)
+    g = _grid((40, 60, 110), sp)
+    a = 0.3
+    rot = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    box = np.all(np.abs((g - [10.0, 15.0, 27.5]) @ rot) <= [6.0, 6.0, 22.0], axis=-1)
+    edt = ndi.distance_transform_edt(box, sampling=sp)
+    peak = ndi.maximum_filter(edt, size=_box_size(5.0, np.asarray(sp)), mode="constant")
+    assert ndi.label((edt >= peak) & box, structure=_FULL)[1] > 3
+    assert hull_excess(box, sp) < 0
+    reg, nb = split_touching(box, sp, min_distance_mm=5.0)
+    reg_all, nb_all = split_touching(box, sp, min_distance_mm=5.0, pair_excess=None)
+    assert nb == nb_all == 1
+    np.testing.assert_array_equal(reg, reg_all)
+    assert np.count_nonzero(reg) == np.count_nonzero(box)
+
+
+def test_phantom_thin_options_and_default_unchanged():
+    # default phantom: same bytes as before issue 21 (the demo's CT input must not change)
+    vol, _sp, truth = make_phantom((48, 64, 64), (1.0, 1.0, 1.0), n_blocks=3, seed=11, size_range_mm=(12, 18),
+                                   fracture_min_block_mm=12)
+    assert hashlib.sha1(vol.tobytes()).hexdigest() == "d3d381eedabff494773470921261180c16a9442a"
+    vol, sp, truth = make_phantom((150, 200, 200), (0.6, 0.45, 0.45), n_blocks=8, seed=100, size_range_mm=(20, 30),
+                                  n_pressed_pairs=2, press=0.08, pair_size_ratio=(0.5, 0.85),
+                                  fracture_min_block_mm=20, fractures_per_block=(2, 3),
+                                  fracture_thickness_mm=(0.8, 3.0), fracture_pair_fraction=0.5,
+                                  fracture_clearance_mm=2.0, fracture_length_frac=(0.3, 0.55))
+    blocks = truth["blocks"]
+    for b in blocks:
+        if b["partner"] >= 0 and b["partner"] > blocks.index(b):
+            r = blocks[b["partner"]]["D_mm"] / b["D_mm"]
+            assert 0.5 <= r <= 0.85
+    fr = [f for b in blocks for f in b["fractures"]]
+    lfc = np.array([2 * f["half_extents_mm"][2] for f in fr])
+    assert len(fr) >= 10 and lfc.min() >= 0.8 and lfc.max() <= 3.0
+    pairs = [f for f in fr if "pair" in f]
+    assert pairs and all(1.0 <= f["gap_vox"] <= 4.0 for f in pairs)
+    tf, match = match_fractures([], truth)
+    assert len(tf) == len(fr) and match == [-1] * len(fr)
+
+
+def test_scan_not_blocks_in_foam_warns():
+    sp = (0.5, 0.5, 0.5)
+    g = _grid((40, 40, 40), sp)
+    vol = np.full((40, 40, 40), 2600, np.uint16)            # a rock mass with pores, touching every face
+    for c in ([5, 5, 5], [12, 8, 14], [6, 15, 9]):
+        vol[np.linalg.norm(g - c, axis=-1) < 3.0] = 300
+    seg = segment_blocks(vol, sp, remove_container=False)
+    assert "does not look like blocks" in seg.stats["layout_warning"]
+    ok, _sp, _t = make_phantom((64, 64, 64), (1.0, 1.0, 1.0), n_blocks=2, n_pressed_pairs=0, seed=5,
+                               size_range_mm=(12.0, 16.0), fracture_min_block_mm=100)
+    comp, n = ndi.label(ok > 1500, structure=np.ones((3, 3, 3), bool))
+    assert layout_warning(comp, n) is None
