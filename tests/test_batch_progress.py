@@ -85,3 +85,25 @@ def test_terminal_mode_redraws_in_place(clock):
     text = out.getvalue()
     assert "\x1b[3F" in text  # cursor back up over the 3 lines (2 runs + total) before a redraw
     assert "\n" in text and "\r" not in text
+
+
+def test_concurrent_runs_never_share_a_line():
+    import threading
+
+    out = io.StringIO()
+    bp = BatchProgress([f"r{k}" for k in range(4)], jobs=4, stream=out, tty=False)
+
+    def work(name):
+        bp.start(name)
+        for k in range(1, 201):
+            bp.update(name, k / 200, f"shear {k * 0.09:.2f}/18.00 mm tau 50.0 kPa sigma 100.0 kPa")
+        bp.finish(name, "ok")
+
+    threads = [threading.Thread(target=work, args=(f"r{k}",)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    lines = out.getvalue().splitlines()
+    assert all(ln.startswith("[runs] ") and ln.count("[runs]") == 1 for ln in lines)
+    assert sum(" ok " in ln for ln in lines) == 4

@@ -42,66 +42,53 @@ from yade.wrapper import (
 sys.path.insert(0, os.getcwd())
 import srm_contract as contract  # noqa: E402  (copied beside this script by srmyade.run.balance)
 
-# ---------------------------------------------------------------- parameters (strict: no defaults)
-with open("balance_spec.json") as fh:
-    spec = contract.check_spec(json.load(fh))
-D = float(spec["box_diameter"])
-H = float(spec["box_height"])
-young = float(spec["young"])
-density_soil = float(spec["density_soil"])
-density_block = float(spec["density_block"])
-friction = float(spec["friction"])
-damping = float(spec["damping"])
-max_iter = int(spec["max_iter"])
-target_unb = float(spec["unbalanced_force"])
-tol = float(spec["max_overlap"])
-wall_young = float(spec["wall_young"])
-chunk = int(spec["check_every"])
-dt_safety = float(spec["timestep_safety"])
-segments = int(spec["wall_segments"])
 
-z = np.load(spec["sample"])
-pos = np.asarray(z["ball_pos"], float)
-rad = np.asarray(z["ball_radius"], float)
-owner = np.asarray(z["ball_owner"], int)
+# ---------------------------------------------------------------- scene
+def build_scene(spec):
+    """Materials, clumped blocks, free soil balls, the closed cylinder and the engines.
 
-# ---------------------------------------------------------------- materials and bodies
-soil_mat = O.materials.append(FrictMat(young=young, poisson=0.5, density=density_soil,
-                                       frictionAngle=math.atan(friction), label="soil"))
-block_mat = O.materials.append(FrictMat(young=young, poisson=0.5, density=density_block,
-                                        frictionAngle=math.atan(friction), label="block"))
-wall_mat = O.materials.append(FrictMat(young=wall_young, poisson=0.5, density=1000,
-                                       frictionAngle=0.0, label="wall"))
-
-ids = np.zeros(len(rad), int)
-for k in np.unique(owner[owner >= 0]):
-    members = np.flatnonzero(owner == k)
-    spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=block_mat) for i in members]
-    cid, mids = O.bodies.appendClumped(spheres)
-    ids[members] = mids
-soil = np.flatnonzero(owner < 0)
-for i in soil:
-    ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=soil_mat))
-
-R_facets = 0.5 * D / math.cos(math.pi / segments)  # facet mid-lines on the box radius
-O.bodies.append(geom.facetCylinder(center=(0, 0, 0.5 * H), radius=R_facets, height=H,
-                                   segmentsNumber=segments, wallMask=4, material=wall_mat))
-O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=wall_mat))
-O.bodies.append(utils.wall(H, axis=2, sense=-1, material=wall_mat))
-
-# ---------------------------------------------------------------- engines
-O.engines = [
-    ForceResetter(),
-    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb(), Bo1_Wall_Aabb()]),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys()],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
-    NewtonIntegrator(damping=damping, gravity=(0, 0, 0)),
-]
-O.dt = dt_safety * utils.PWaveTimeStep()
+    Returns the YADE body id of every ball (``sample.npz`` order) and the smallest radius.
+    """
+    D, H = float(spec["box_diameter"]), float(spec["box_height"])
+    young, friction = float(spec["young"]), float(spec["friction"])
+    segments = int(spec["wall_segments"])
+    z = np.load(spec["sample"])
+    pos = np.asarray(z["ball_pos"], float)
+    rad = np.asarray(z["ball_radius"], float)
+    owner = np.asarray(z["ball_owner"], int)
+    soil_mat = O.materials.append(FrictMat(young=young, poisson=0.5, density=float(spec["density_soil"]),
+                                           frictionAngle=math.atan(friction), label="soil"))
+    block_mat = O.materials.append(FrictMat(young=young, poisson=0.5, density=float(spec["density_block"]),
+                                            frictionAngle=math.atan(friction), label="block"))
+    wall_mat = O.materials.append(FrictMat(young=float(spec["wall_young"]), poisson=0.5, density=1000,
+                                           frictionAngle=0.0, label="wall"))
+    ids = np.zeros(len(rad), int)
+    for k in np.unique(owner[owner >= 0]):
+        members = np.flatnonzero(owner == k)
+        spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=block_mat) for i in members]
+        _cid, mids = O.bodies.appendClumped(spheres)
+        ids[members] = mids
+    for i in np.flatnonzero(owner < 0):
+        ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=soil_mat))
+    R_facets = 0.5 * D / math.cos(math.pi / segments)  # facet mid-lines on the box radius
+    O.bodies.append(geom.facetCylinder(center=(0, 0, 0.5 * H), radius=R_facets, height=H,
+                                       segmentsNumber=segments, wallMask=4, material=wall_mat))
+    O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=wall_mat))
+    O.bodies.append(utils.wall(H, axis=2, sense=-1, material=wall_mat))
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb(), Bo1_Wall_Aabb()]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+                        [Ip2_FrictMat_FrictMat_FrictPhys()],
+                        [Law2_ScGeom_FrictPhys_CundallStrack()]),
+        NewtonIntegrator(damping=float(spec["damping"]), gravity=(0, 0, 0)),
+    ]
+    O.dt = float(spec["timestep_safety"]) * utils.PWaveTimeStep()
+    return ids, float(rad.min())
 
 
-def escaped():
+# ---------------------------------------------------------------- measurements
+def escaped(ids, D, H):
     """Balls whose centre left the box."""
     n = 0
     for i in ids:
@@ -127,51 +114,66 @@ def max_overlap():
     return worst
 
 
-def positions():
+def positions(ids):
     return np.array([list(O.bodies[int(i)].state.pos) for i in ids]).reshape(-1, 3)
 
 
-# ---------------------------------------------------------------- run
-t0 = time.time()
-status, unb, moved = "max_iter", float("nan"), float("nan")
-rest_disp = float(spec["rest_displacement"]) * float(rad.min())
-O.step()  # build the interactions of the start state
-ov0 = max_overlap()
-ov = ov0
-print(contract.format_progress(0.0, "balancing %d balls, max overlap %.4f" % (len(rad), ov0)))
-sys.stdout.flush()
-p_prev = positions()
-while O.iter < max_iter:
-    O.run(min(chunk, max_iter - O.iter), True)
-    unb = utils.unbalancedForce()
-    ov = max_overlap()
-    p_now = positions()
-    moved = float(np.max(np.linalg.norm(p_now - p_prev, axis=1))) if len(p_now) else 0.0
-    p_prev = p_now
-    print(contract.format_progress(O.iter / float(max_iter),
-                                   "iter %d unbalanced %.3g max overlap %.4f max move %.3g m"
-                                   % (O.iter, unb, ov, moved)))
+def progress(fraction, message):
+    print(contract.format_progress(fraction, message))
     sys.stdout.flush()
-    # at rest: overlaps within the tolerance and either the forces balance (the unbalanced
-    # force is nan with no contact) or nothing moves any more (a loose, unconfined packing
-    # whose few touching contacts keep the unbalanced-force ratio near 1)
-    if ov <= tol and (unb != unb or unb < target_unb or moved <= rest_disp):
-        status = "converged"
-        break
 
-new_pos = np.array([list(O.bodies[int(i)].state.pos) for i in ids]).reshape(-1, 3)
-if not np.all(np.isfinite(new_pos)):
+
+# ---------------------------------------------------------------- run
+def relax(spec, ids, r_min):
+    """Step until at rest (see the module docstring) or ``max_iter``; return the summary terms."""
+    max_iter, chunk = int(spec["max_iter"]), int(spec["check_every"])
+    tol, target_unb = float(spec["max_overlap"]), float(spec["unbalanced_force"])
+    status, unb, moved = "max_iter", float("nan"), float("nan")
+    rest_disp = float(spec["rest_displacement"]) * r_min
+    O.step()  # build the interactions of the start state
+    ov0 = max_overlap()
+    ov = ov0
+    progress(0.0, "balancing %d balls, max overlap %.4f" % (len(ids), ov0))
+    p_prev = positions(ids)
+    while O.iter < max_iter:
+        O.run(min(chunk, max_iter - O.iter), True)
+        unb = utils.unbalancedForce()
+        ov = max_overlap()
+        p_now = positions(ids)
+        moved = float(np.max(np.linalg.norm(p_now - p_prev, axis=1))) if len(p_now) else 0.0
+        p_prev = p_now
+        progress(O.iter / float(max_iter), "iter %d unbalanced %.3g max overlap %.4f max move %.3g m"
+                 % (O.iter, unb, ov, moved))
+        # at rest: overlaps within the tolerance and either the forces balance (the unbalanced
+        # force is nan with no contact) or nothing moves any more (a loose, unconfined packing
+        # whose few touching contacts keep the unbalanced-force ratio near 1)
+        if ov <= tol and (unb != unb or unb < target_unb or moved <= rest_disp):
+            status = "converged"
+            break
+    return {"status": status, "iterations": int(O.iter), "unbalanced_force": unb,
+            "max_overlap_start": ov0, "max_overlap": ov, "max_overlap_target": tol,
+            "max_move_last_check_m": moved, "rest_displacement_m": rest_disp}
+
+
+def main():
+    t0 = time.time()
+    with open("balance_spec.json") as fh:
+        spec = contract.check_spec(json.load(fh))
+    ids, r_min = build_scene(spec)
+    out = relax(spec, ids, r_min)
+    new_pos = positions(ids)
+    if not np.all(np.isfinite(new_pos)):
+        with open("summary.json", "w") as fh:
+            json.dump({"status": "diverged", "reason": "NaN ball position"}, fh)
+        sys.exit(contract.EXIT_DIVERGED)
+    n_out = escaped(ids, float(spec["box_diameter"]), float(spec["box_height"]))
+    np.savez("balanced.npz", ball_pos=new_pos)
+    out.update(young=float(spec["young"]), n_escaped=int(n_out), dt=O.dt, n_balls=int(len(ids)),
+               wall_time_s=time.time() - t0)
     with open("summary.json", "w") as fh:
-        json.dump({"status": "diverged", "reason": "NaN ball position"}, fh)
-    sys.exit(contract.EXIT_DIVERGED)
-n_out = escaped()
-np.savez("balanced.npz", ball_pos=new_pos)
-with open("summary.json", "w") as fh:
-    json.dump({"status": status, "iterations": int(O.iter), "unbalanced_force": unb,
-               "max_overlap_start": ov0, "max_overlap": ov, "max_overlap_target": tol,
-               "max_move_last_check_m": moved, "rest_displacement_m": rest_disp,
-               "young": young, "n_escaped": int(n_out), "dt": O.dt, "n_balls": int(len(rad)),
-               "wall_time_s": time.time() - t0}, fh, indent=2)
-print(contract.format_progress(1.0, "%s after %d iterations" % (status, O.iter)))
-sys.stdout.flush()
-sys.exit(0)
+        json.dump(out, fh, indent=2)
+    progress(1.0, "%s after %d iterations" % (out["status"], O.iter))
+    sys.exit(0)
+
+
+main()

@@ -22,6 +22,7 @@ from srmyade.pack.template import template_packing
 from srmyade.pack.threshold import PorosityUnreachable, curve_feasibility, plot_threshold_curve, relaxed_threshold
 from srmyade.progress import get_logger, progress
 from srmyade.provenance import provenance, write_json
+from srmyade.yade_scripts import srm_contract as contract
 
 __all__ = ["build_sample", "build_block_models", "assemble_sample", "BlockSet", "Balancer"]
 
@@ -237,6 +238,17 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     return arrays, info
 
 
+def _variant_counts(arrays: dict) -> dict:
+    """Balls and bonds each variant runs with (the contract's ``select_variant``, as YADE sees them)."""
+    out = {}
+    for v in contract.VARIANTS:
+        sel = contract.select_variant(arrays, v)
+        out[v] = {"n_balls": int(len(sel["index"])), "n_bonds": int(len(sel["bonds"]))}
+        if v == "unbreakable":
+            out[v]["n_clumps"] = int(len(np.unique(sel["owner"][sel["owner"] >= 0])))
+    return out
+
+
 def _overlaps_of(arrays) -> dict:
     return overlap_stats(arrays["ball_pos"], arrays["ball_radius"], arrays["ball_owner"],
                          diameter=float(arrays["box_diameter"]),
@@ -406,13 +418,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
         "n_void_balls": int(arrays["ball_in_void"].sum()), "n_blocks": int(len(arrays["block_size_mm"])),
         "n_fractures": int(len(arrays["frac_block"])), "n_bonds": int(len(arrays["bonds"])),
         "n_bonds_intact": int(len(arrays["bonds_intact"])),
-        "variants": {
-            "fractured": {"n_balls": int(np.count_nonzero(~arrays["ball_in_void"])),
-                          "n_bonds": int(len(arrays["bonds"]))},
-            "intact": {"n_balls": int(len(owner)), "n_bonds": int(len(arrays["bonds_intact"]))},
-            "unbreakable": {"n_balls": int(np.count_nonzero(~arrays["ball_in_void"])),
-                            "n_bonds": 0, "n_clumps": int(len(arrays["block_size_mm"]))},
-        },
+        "variants": _variant_counts(arrays),
     }
     info["wall_time_s"] = {"block_models": t_blocks, "total": time.time() - t0}
     write_json(out / "sample.json", provenance(cfg, stage="build", seed=seed, counts=counts,

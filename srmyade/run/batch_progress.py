@@ -163,9 +163,9 @@ class BatchProgress:
         if not force and tenth <= r.printed_tenth:
             return
         r.printed_tenth = max(r.printed_tenth, tenth)
-        with self._lock:
-            text = f"[runs] {self.line(name)}  |  {self.total_line()}"
-        print(text, file=self.stream, flush=True)
+        with self._lock:  # one write per line, under the lock: runs report from several threads
+            self.stream.write(f"[runs] {self.line(name)}  |  {self.total_line()}\n")
+            self.stream.flush()
 
     def _draw(self) -> None:
         now = time.monotonic()
