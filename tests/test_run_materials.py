@@ -155,3 +155,20 @@ def test_paper_scale_estimate_numbers():
     shear_steps = 0.056 / (e["shear_velocity_m_s"] * dt)
     assert e["steps"] > shear_steps
     assert e["wall_time_s"] == pytest.approx(78000 * e["steps"] / 7.8e5)
+
+
+def test_estimate_uses_the_density_scaling_time_step(sample_dir, tmp_path):
+    from srmyade.run.estimate import estimate_run
+
+    steps = {}
+    for on in (False, True):
+        cfg = load_config("demo", overrides={"dst": {"density_scaling": on, "density_scaling_factor": 2.0}})
+        run = export_dst(sample_dir, tmp_path / f"ds{on}", variant="fractured", normal_stress_kpa=100,
+                         cfg=cfg)
+        spec = json.loads((run / "spec.json").read_text())
+        est = estimate_run(run, threads=1)
+        assert est["timestep_s"] == pytest.approx(spec["density_scaling"]["target_timestep_s"])
+        num = spec["numerics"]
+        assert est["shear_steps"] == math.ceil(num["shear_displacement"] / (num["shear_velocity"] * est["timestep_s"]))
+        steps[on] = est["shear_steps"]
+    assert steps[True] == pytest.approx(steps[False] / 2, abs=1)

@@ -1,7 +1,8 @@
 """Cost estimate of a YADE direct shear run, printed by ``srmyade run`` before it starts.
 
 steps = consolidation (0.6 s/m x sample height of simulated time, measured) + shear
-displacement / (v dt); wall time = n_balls * steps / throughput,
+displacement / (v dt), dt the density-scaling target when ``dst.density_scaling`` is on;
+wall time = n_balls * steps / throughput,
 with the throughput (particle-steps per second) of the CohFrict + rolling law measured on a
 2-core machine (YADE-NOTES.md: 5.4e5 at -j1, 7.8e5 at -j2; ``benchmarks/bench_dst_scaling.py``
 re-measures it). An estimate, not a promise: dense block contacts and facets cost more.
@@ -46,6 +47,8 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     rad = sample["radius"]
     dt = contract.critical_timestep(rad, sample["owner"], spec["materials"], spec["variant"])
     dt *= float(num["timestep_safety"])
+    if spec["density_scaling"]["enabled"]:  # YADE's stepper runs at the target (docs/benchmarks.md, 7)
+        dt = float(spec["density_scaling"]["target_timestep_s"])
     n = int(spec["sample_stats"]["n_balls"])
     shear = int(math.ceil(float(num["shear_displacement"]) / (float(num["shear_velocity"]) * dt)))
     height = float(spec["sample_stats"]["sample_height"])
