@@ -113,7 +113,8 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
         no block are already below it), from :func:`srmyade.pack.soil.choose_threshold`.
     PorosityUnreachable
         The target set does not relax to ``tol``; the message names the lowest porosity
-        reached overlap-free and the config key to change.
+        reached overlap-free (``lowest``). :func:`srmyade.pack.build.build_sample` then adds a
+        target checked to build (``advice``) and the config key to change.
 
     Notes
     -----

@@ -49,9 +49,7 @@ def find_peak(shear_disp_mm, shear_stress_kpa) -> dict:
         On fewer than two records, different lengths or non-finite values.
     """
     d, t = _curve(shear_disp_mm, shear_stress_kpa, "find_peak")
-    p = peak_of(d, t)
-    return {"index": p["index"], "shear_disp_mm": p["shear_disp_mm"],
-            "shear_stress_kpa": p["shear_stress_kpa"], "at_end": p["at_end"]}
+    return peak_of(d, t)
 
 
 def residual_stress(shear_disp_mm, shear_stress_kpa, *, fraction: float = 0.10) -> float:

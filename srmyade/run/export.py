@@ -59,34 +59,35 @@ def find_sample(sample_dir: str | Path) -> Path:
     return cand
 
 
-def _sample_stats(path: Path, variant: str) -> dict:
+def _load_variant(path: Path, variant: str) -> tuple[dict, int]:
+    """The variant's balls (``srm_contract.select_variant``, as YADE will see them) and the
+    number of blocks in the file; one read of ``sample.npz``."""
     with np.load(path, allow_pickle=False) as d:
         try:
-            contract.check_arrays(d.files, str(path))
+            balls = contract.select_variant(d, variant, str(path))
         except contract.SpecError as exc:
             raise InputError(str(exc)) from None
-        rad = np.asarray(d["ball_radius"], float)
         own = np.asarray(d["ball_owner"], int)
-        void = np.asarray(d["ball_in_void"], bool) if "ball_in_void" in d.files else np.zeros(len(rad), bool)
-        keep = contract.variant_keep(own, void, variant)
-        soil = own == contract.SOIL
-        if not np.any(keep):
-            raise InputError(f"{path}: variant {variant!r} keeps no balls")
-        return {
-            "n_balls": int(keep.sum()), "n_soil": int(soil.sum()), "n_blocks": int(len(np.unique(own[own >= 0]))),
-            "d_mean": float(2 * np.mean(rad[soil] if np.any(soil) else rad)),
-            "box_diameter": float(d["box_diameter"]), "box_height": float(d["box_height"]),
-            "sample_height": float(np.max(np.asarray(d["ball_pos"])[keep, 2] + rad[keep])
-                                   - float(d["box_floor_z"])),
-            "has_blocks": bool(np.any(own[keep] >= 0)),
-        }
+    if not len(balls["index"]):
+        raise InputError(f"{path}: variant {variant!r} keeps no balls")
+    return balls, int(len(np.unique(own[own >= 0])))
 
 
-def _density_scaling(dst, sample: Path, variant: str, mats: dict) -> dict:
+def _sample_stats(balls: dict, n_blocks: int) -> dict:
+    rad, own = balls["radius"], balls["owner"]
+    soil = own == contract.SOIL
+    return {
+        "n_balls": int(len(rad)), "n_soil": int(soil.sum()), "n_blocks": n_blocks,
+        "d_mean": float(2 * np.mean(rad[soil] if np.any(soil) else rad)),
+        "box_diameter": balls["box_diameter"], "box_height": balls["box_height"],
+        "sample_height": float(np.max(balls["pos"][:, 2] + rad) - balls["box_floor_z"]),
+        "has_blocks": bool(np.any(own >= 0)),
+    }
+
+
+def _density_scaling(dst, balls: dict, variant: str, mats: dict) -> dict:
     """The ``density_scaling`` block of a DST spec: target time step = factor x the unscaled one
     (``timestep_safety`` x the P-wave critical time step of the variant's balls)."""
-    with np.load(sample, allow_pickle=False) as d:
-        balls = contract.select_variant(d, variant, str(sample))
     dt = dst.timestep_safety * contract.critical_timestep(balls["radius"], balls["owner"], mats, variant)
     factor = float(dst.density_scaling_factor) if dst.density_scaling else 1.0
     return {"enabled": bool(dst.density_scaling), "timestep_factor": factor,
@@ -153,7 +154,8 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     if not (isinstance(normal_stress_kpa, (int, float)) and normal_stress_kpa > 0):
         raise InputError(f"normal stress {normal_stress_kpa!r} kPa: must be > 0 (e.g. --normal-stress-kpa 100)")
     sample = find_sample(sample_dir)
-    st = _sample_stats(sample, variant)
+    balls, n_blocks = _load_variant(sample, variant)
+    st = _sample_stats(balls, n_blocks)
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
     mats = yade_materials(cfg.materials)
@@ -193,7 +195,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
             "max_unbalanced_force": dst.quasi_static_unbalanced_limit,
             "energy_check": False, "bare_loop_steps": 0,
         },
-        "density_scaling": _density_scaling(dst, sample, variant, mats),
+        "density_scaling": _density_scaling(dst, balls, variant, mats),
         "output": {"rotation_snapshots_mm": list(dst.rotation_snapshots_mm),
                    "checkpoint_minutes": dst.checkpoint_minutes,
                    "checkpoint_interval_mm": dst.checkpoint_interval_mm, "vtk": dst.vtk},
