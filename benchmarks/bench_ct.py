@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import pickle
 import resource
 import subprocess
 import sys
@@ -57,7 +58,9 @@ def main() -> int:
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, env=dict(os.environ, SRMYADE_NO_PROGRESS="1"))
     wall = time.perf_counter() - t0
-    peak_gb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024 ** 2  # kB -> GB
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    peak_gb = usage.ru_maxrss / 1024 ** 2  # kB -> GB
+    cpu_s = usage.ru_utime + usage.ru_stime   # less sensitive than wall time to other jobs' load
     s = json.loads((out / "ct" / "ct_summary.json").read_text())
     print(f"phantom {args.shape} voxels {sp} mm: {len(truth['blocks'])} blocks, {truth['n_fractures']} fractures "
           f"(generated in {t_ph:.1f} s)")
@@ -65,11 +68,15 @@ def main() -> int:
     for k, v in s["timings_s"].items():
         print(f"{k:<22}{v:>10.2f}")
     print(f"{'end-to-end (CLI)':<22}{wall:>10.2f}")
+    print(f"{'CPU time (CLI) s':<22}{cpu_s:>10.2f}")
     print(f"{'peak RSS (GB)':<22}{peak_gb:>10.2f}")
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"found {s['n_blocks']} blocks / {len(truth['blocks'])}, {s['n_fractures']} fractures / "
           f"{truth['n_fractures']}; threshold {s['threshold']:.0f}; cores {os.cpu_count()}")
     if args.thin:
         _score(out / "ct", truth)
+        with open(out / "truth.pkl", "wb") as fh:   # for re-scoring without a re-run
+            pickle.dump(truth, fh)
     return 0
 
 
@@ -77,14 +84,24 @@ def _score(ct_dir: Path, truth: dict) -> None:
     """Fracture recall/precision (>= 2 voxels thick) and pressed-pair volume errors."""
     import numpy as np
 
-    from srmyade.ct.evaluate import match_blocks, match_fractures, read_rows
+    from srmyade.ct.evaluate import match_blocks, match_fractures, read_rows, score_fractures
 
     rows, frows = read_rows(ct_dir / "blocks.csv"), read_rows(ct_dir / "fractures.csv")
     tf, fm = match_fractures(frows, truth)
     thick = [m for f, m in zip(tf, fm) if f["thickness_vox"] >= 2.0]
     tp = sum(m >= 0 for m in fm)
-    print(f"fractures >= 2 voxels: recall {sum(m >= 0 for m in thick)}/{len(thick)}; all: recall {tp}/{len(tf)}, "
-          f"precision {tp}/{len(frows)}")
+    print(f"strict (every member of a pair one fracture): fractures >= 2 voxels: recall "
+          f"{sum(m >= 0 for m in thick)}/{len(thick)}; all: recall {tp}/{len(tf)}, precision {tp}/{len(frows)}")
+    res = score_fractures(frows, truth, min_gap_vox=2.0)
+    thick = [m for f, m in zip(res["truth"], res["match"]) if f["thickness_vox"] >= 2.0]
+    hit = sum(m >= 0 for m in res["match"])
+    print(f"resolvable (pairs < 2 voxels apart one fracture): >= 2 voxels: recall {sum(m >= 0 for m in thick)}/"
+          f"{len(thick)}; all: recall {hit}/{len(res['truth'])}, precision {res['n_true']}/{len(frows)} "
+          f"({res['n_resolved_extra']} resolved members of close pairs)")
+    misses = [f for f, m in zip(res["truth"], res["match"]) if m < 0]
+    for f in misses:
+        print(f"  missed: block {f['block']} thickness {f['thickness_vox']:.2f} vox, l_fa {f['lfa_mm']:.1f} mm, "
+              f"members {f['members']}, gap {f.get('gap_vox', float('nan')):.2f} vox")
     errs = [float(rows[k]["volume_mm3"]) / b["volume_voxel_mm3"] - 1 for b, k in zip(truth["blocks"],
             match_blocks(rows, truth)) if b["partner"] >= 0 and k >= 0]
     n_pair = sum(b["partner"] >= 0 for b in truth["blocks"])

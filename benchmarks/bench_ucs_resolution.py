@@ -13,13 +13,11 @@ and the ``fractured`` variant is run too.
 Peak stress = peak force / (pi (D/2)^2), D = 60 mm (the sieve size), as a nominal UCS of the
 irregular block. The quasi-static check halves the plate rate at the coarsest resolution.
 
-Peak: each test runs to ``--max-strain`` with the script's own 50 % post-peak stop disabled
-(``numerics.post_peak_drop = 1`` in ``spec.json``): the free block bounces for the first
-~1-1.5 mm between the plates (a few newtons, no bond broken), which would trip that stop rule.
-The peak is then found in ``force_displacement.csv`` by the same rule armed at the first crack
-(:func:`first_peak`): the largest force before the force falls below 50 % of its running
-maximum. A run ended by a fragment flying off the frictionless plates ("balls left the box")
-keeps its records; the peak comes long before.
+Peak: :func:`srmyade.calibrate.block.first_peak` -- the largest force before the force stays
+below 50 % of its running maximum for 0.5 % of axial strain after the first bond broke (the
+script stops on the same rule); the table in docs/benchmarks.md (benchmark 2) was measured with
+the earlier single-record rule and Table 3's bond law. A run ended by a fragment flying off the
+frictionless plates ("balls left the box") keeps its records; the peak comes long before.
 
 Usage::
 
@@ -42,131 +40,41 @@ AREA_M2 = np.pi * (0.5 * D) ** 2  # nominal loaded area of the peak stress
 
 
 def block_shape():
-    """The 60 mm library block: ``(RadialShape, basis)``, ``basis`` columns = short, inter,
-    long principal axes (right-handed) in the shape frame."""
-    from srmyade.pack import RadialShape, sphere_directions
-    from srmyade.sh import load_library
+    """The 60 mm library block: ``(RadialShape, basis, name)`` (:mod:`srmyade.calibrate.specimen`)."""
+    from srmyade.calibrate.specimen import library_shape
 
-    lib = load_library("builtin:vcctl")
-    probe = RadialShape.from_sh(lib.coeffs[0], 1.0)
-    u = sphere_directions(2000)
-    th, ph = np.arccos(u[:, 2]), np.arctan2(u[:, 1], u[:, 0])
-    pts = u * probe.radius(th, ph)[:, None]
-    vt = np.linalg.svd(pts - pts.mean(0), full_matrices=False)[2]  # rows: long, inter, short
-    ext = np.ptp(pts @ vt.T, axis=0)
-    basis = vt[::-1].T.copy()  # columns: short, inter, long
-    if np.linalg.det(basis) < 0:
-        basis[:, 0] *= -1.0
-    return RadialShape.from_sh(lib.coeffs[0], D / ext[1]), basis, lib.names[0]
+    return library_shape(D)
 
 
 def random_fractures(shape, basis, n: int, seed: int) -> list:
-    """``n`` cuboid fractures inside the block: sizes (Eqs. 7-9), orientations relative to the
-    block axes (Eqs. 10-11), uniform placement inside the surface (paper preset laws)."""
+    """``n`` cuboid fractures of the paper's laws inside the block."""
+    from srmyade.calibrate.specimen import specimen_fractures
     from srmyade.config import load_config
-    from srmyade.generate.fractures import (
-        fracture_rotation,
-        orientation_axes,
-        place_fractures,
-        sample_fracture_sizes,
-        sample_orientations,
-    )
 
-    fcfg = load_config("paper").fractures
-    rng = np.random.default_rng(seed)
-    sizes, _ = sample_fracture_sizes(n, fcfg, rng)
-    ang = sample_orientations(n, fcfg, rng)
-    rot = basis @ fracture_rotation(orientation_axes(ang[:, 0], ang[:, 1]),
-                                    rng.uniform(0.0, 2.0 * np.pi, n))
-    half = 0.5e-3 * sizes
-    b = shape.r_max * 1.02
-    centres, _ = place_fractures(half, rot, shape.contains, (-np.full(3, b), np.full(3, b)), rng)
-    return [(centres[i], half[i], rot[i]) for i in range(n)]
+    return specimen_fractures(shape, basis, load_config("paper"), seed, n=n)
 
 
-def build_block(shape, k: int, fractures, *, seed: int = 1):
-    """Ball model at r_max = D/k (paper preset radii ratio, porosity, bond gap); build time (s)."""
+def build_block(shape, basis, k: int, fractures, *, seed: int = 1):
+    """Ball model at r_max = D/k (paper preset otherwise); ``(Specimen, build s)``."""
+    from srmyade.calibrate.specimen import build_specimen
     from srmyade.config import load_config
-    from srmyade.pack import block_balls, shape_volume, template_packing
 
-    bb = load_config("paper").block_balls
-    b = shape.r_max * 1.02
-    lo, hi = -np.full(3, b), np.full(3, b)
-    vol = shape_volume(shape.contains, lo, hi, n=128)
-    template_packing(float(bb.rmin_over_rmax))  # cached; not part of the build time
-    t0 = time.perf_counter()
-    m = block_balls(shape.contains, lo, hi, r_max=D / k, r_min=bb.rmin_over_rmax * D / k,
-                    porosity=bb.porosity, fractures=fractures, seed=seed, volume=vol,
-                    surface_tol=0.01 * D, max_overlap=bb.max_overlap_over_r,
-                    bond_gap_over_r=bb.bond_gap_over_r)
-    return m, time.perf_counter() - t0
-
-
-def write_one_block_sample(out_dir: Path, m, basis) -> Path:
-    """A ``sample.npz`` (pack layout, SI) holding only this block, short axis vertical."""
-    pos = m.pos @ basis  # coordinates along (short, inter, long) -> the short axis is z
-    pos = pos[:, [1, 2, 0]]  # x = inter, y = long, z = short (right-handed cyclic permutation)
-    pos[:, 2] -= np.min(pos[:, 2] - m.radius)
-    ext = float(np.max(np.abs(pos[:, :2])) + m.radius.max())
-    height = float(np.max(pos[:, 2] + m.radius))
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "sample.npz"
-    np.savez(path, format_version=np.int64(1), ball_pos=pos, ball_radius=m.radius,
-             ball_owner=np.zeros(m.n, np.int64), bonds=np.asarray(m.bonds, np.int64).reshape(-1, 2),
-             bonds_intact=np.asarray(m.bonds_intact, np.int64).reshape(-1, 2),
-             ball_in_void=np.asarray(m.in_void, bool), block_size_mm=np.array([1e3 * D]),
-             box_diameter=np.float64(2.2 * ext), box_height=np.float64(1.1 * height),
-             box_split_z=np.float64(0.55 * height), box_floor_z=np.float64(0.0))
-    return out_dir
-
-
-def first_peak(fd, drop: float = 0.5) -> tuple[int, bool]:
-    """Row of the UCS peak in ``force_displacement.csv``; True when the post-peak drop was seen.
-
-    The peak is the largest force before the force first falls below ``(1 - drop)`` of its
-    running maximum *after the first bond has broken* (the stop rule of ``run_ucs.py``, armed
-    only once the block cracks, so the seating transient of the free block -- a few newtons
-    while it settles between the plates, no bond broken -- cannot end the test).
-    """
-    f = fd["axial_force_kn"].to_numpy()
-    cracked = (fd["cracks_tensile"] + fd["cracks_shear"]).to_numpy() > 0
-    run_max = np.maximum.accumulate(f)
-    below = np.flatnonzero(cracked & (f < (1.0 - drop) * run_max))
-    end = int(below[0]) if len(below) else len(f)
-    return int(np.argmax(f[:end])), bool(len(below))
+    sp = build_specimen(shape, basis, D, 1.0 / k, load_config("paper"), seed=seed, fractures=fractures)
+    return sp, sp.build_s
 
 
 def ucs(sample_dir: Path, out_dir: Path, *, variant: str, rate: float, threads: int,
         max_strain: float) -> dict:
-    """Run the single-block test to ``max_strain`` (the script's own post-peak stop disabled,
-    see :func:`first_peak`); summary plus the peak, strain at peak, cracks at peak, wall time."""
-    import pandas as pd
-
+    """One test (:func:`srmyade.calibrate.block.run_block_test`), plus the nominal peak stress."""
+    from srmyade.calibrate.block import run_block_test
     from srmyade.config import load_config
-    from srmyade.errors import DivergenceError
-    from srmyade.run import run_ucs
-    from srmyade.run.yade_runner import run_yade
 
-    rd, _ = run_ucs(sample_dir, out_dir, cfg=load_config("paper"), variant=variant, rate_m_s=rate,
-                    max_strain=max_strain, threads=threads, run=False)
-    spec = json.loads((rd / "spec.json").read_text())
-    spec["numerics"]["post_peak_drop"] = 1.0  # never stop on a drop; first_peak() finds the peak
-    (rd / "spec.json").write_text(json.dumps(spec, indent=1))
-    t0 = time.time()
-    try:
-        s = run_yade(rd, "run_ucs.py", threads=threads, show_progress=False)
-        note = ""
-    except DivergenceError as e:  # a crushed fragment flew off the frictionless plates
-        s = json.loads((rd / "summary.json").read_text())
-        note = s.get("reason", str(e).splitlines()[0])
-    s["wall_s"] = time.time() - t0
-    fd = pd.read_csv(rd / "force_displacement.csv")
+    s = run_block_test(sample_dir, out_dir, load_config("paper"), variant=variant, rate_m_s=rate,
+                       max_strain=max_strain, threads=threads)
+    fd = s.pop("curve")
     s["axial_strain_end"] = float(fd.axial_strain.iloc[-1])
-    i, dropped = first_peak(fd)
-    s.update(peak_force_kn=float(fd.axial_force_kn[i]), axial_disp_at_peak_mm=float(fd.axial_disp_mm[i]),
-             strain_at_peak=float(fd.axial_strain[i]), cracks_tensile=int(fd.cracks_tensile[i]),
-             cracks_shear=int(fd.cracks_shear[i]), post_peak_drop_seen=dropped, note=note,
-             stress_mpa=float(fd.axial_force_kn[i]) * 1e3 / AREA_M2 / 1e6)
+    s.setdefault("note", "")
+    s["stress_mpa"] = s["peak_force_kn"] * 1e3 / AREA_M2 / 1e6
     return s
 
 
@@ -209,6 +117,8 @@ def main(argv=None) -> list[dict]:
     a = ap.parse_args(argv)
     t_start = time.time()
     base = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="bench_ucs_"))
+    from srmyade.calibrate.specimen import write_specimen_sample
+
     shape, basis, name = block_shape()
     fr = random_fractures(shape, basis, 3, a.seed) if a.fractured else None
     variants = ["intact"] + (["fractured"] if a.fractured else [])
@@ -222,8 +132,9 @@ def main(argv=None) -> list[dict]:
     rc_k = [] if a.no_rate_check else (ks[:1] if a.rate_check_k is None else a.rate_check_k)
     checks = []
     for k in ks:
-        m, t_build = build_block(shape, k, fr, seed=a.seed)
-        sd = write_one_block_sample(base / f"k{k}" / "sample", m, basis)
+        sp, t_build = build_block(shape, basis, k, fr, seed=a.seed)
+        m = sp.model
+        sd = write_specimen_sample(base / f"k{k}" / "sample", sp)
         for v in variants:
             if v == "fractured" and a.fractured_k is not None and k not in a.fractured_k:
                 continue
@@ -252,8 +163,9 @@ def main(argv=None) -> list[dict]:
     for k in a.scatter_k:
         peaks = [r["peak_force_kn"] for r in rows if r["k"] == k and r["variant"] == "intact"]
         for j in range(1, a.scatter_n + 1):
-            m, _ = build_block(shape, k, fr, seed=a.seed + j)
-            sd = write_one_block_sample(base / f"k{k}_seed{a.seed + j}" / "sample", m, basis)
+            sp, _ = build_block(shape, basis, k, fr, seed=a.seed + j)
+            m = sp.model
+            sd = write_specimen_sample(base / f"k{k}_seed{a.seed + j}" / "sample", sp)
             s = ucs(sd, base / f"k{k}_seed{a.seed + j}" / "ucs_intact", variant="intact",
                     rate=a.rate, threads=a.threads, max_strain=a.max_strain)
             peaks.append(s["peak_force_kn"])

@@ -5,6 +5,8 @@
 FROM debian:bookworm
 ENV DEBIAN_FRONTEND=noninteractive SRMYADE_VENV=/opt/srmyade-venv MPLBACKEND=Agg
 COPY . /src/srmyade
+# install.sh also installs python3-mpi4py + openmpi-bin (srmyade run dst --mpi N); the container runs as root:
+ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 RUN bash /src/srmyade/scripts/install.sh "" && rm -rf /var/lib/apt/lists/* /root/.cache
 ENV PATH=/opt/srmyade-venv/bin:$PATH
 WORKDIR /out

@@ -10,6 +10,9 @@ extras="${1:-}"
 apt_pkgs=()
 command -v yade >/dev/null 2>&1 || apt_pkgs+=(yade)
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || apt_pkgs+=(python3-venv python3-pip)
+# one DST over several processes (`srmyade run dst --mpi N`): Debian's mpi4py + OpenMPI for YADE's Python
+command -v mpiexec >/dev/null 2>&1 || apt_pkgs+=(openmpi-bin)
+/usr/bin/python3 -c "import mpi4py" >/dev/null 2>&1 || apt_pkgs+=(python3-mpi4py)
 # the test extras also render report.html in headless Chromium (the screenshot test)
 if [ "$extras" = "test" ]; then command -v chromium >/dev/null 2>&1 || apt_pkgs+=(chromium); fi
 if [ "${#apt_pkgs[@]}" -gt 0 ]; then

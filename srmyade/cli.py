@@ -27,6 +27,7 @@ _COMMAND_MODULES = (
     ("generate", "srmyade.generate.commands", "stochastic blocks and fractures from a library"),
     ("build", "srmyade.pipeline_commands:register_build", "ball models and the S-RM sample in the shear box"),
     ("run", "srmyade.run.commands", "export and run YADE tests (direct shear, UCS)"),
+    ("calibrate", "srmyade.calibrate.commands", "calibrate block and soil micro-parameters"),
     ("analyze", "srmyade.post.commands", "curves, Mohr-Coulomb, cracks, band, report"),
     ("pipeline", "srmyade.pipeline_commands", "every stage of a config, skipping unchanged ones"),
     ("demo", "srmyade.pipeline_commands", "the whole pipeline on the embedded demo"),

@@ -35,6 +35,8 @@ __all__ = [
     "config_to_dict",
     "config_hash",
     "PRESETS",
+    "calibration_overlay",
+    "materials_profile_label",
 ]
 
 PRESETS = ("paper", "demo")
@@ -218,6 +220,10 @@ class BlockBallsConfig:
     porosity: float = f(0.35, lo=0, hi=1, lo_open=True, hi_open=True, doc="porosity of the ball cluster (paper 0.35)")
     bond_gap_over_r: float = f(0.05, lo=0, doc="bond balls of one block whose gap < this * r_min")
     max_overlap_over_r: float = f(0.01, lo=0, doc="allowed ball overlap / smaller radius")
+    fracture_void_rule: str = f("volume", choices=("touch", "centre", "volume"),
+                                doc="balls a fracture cuboid removes: touch = every ball meeting it "
+                                    "(~3x its volume), centre = centres inside it (~0.65x), volume "
+                                    "= centres inside it grown to remove its volume on average")
     jobs: int = f(2, lo=1)
 
 
@@ -232,6 +238,9 @@ class SoilConfig:
 
 @dataclass
 class SampleConfig:
+    kind: str = f("srm", choices=("srm", "soil"),
+                  doc="srm: blocks + soil (Sections 4.1-4.2); soil: soil balls only, a random dense "
+                      "packing filling the whole box (the soil test of Section 4.3.1, docs/pack.md)")
     vbp_pct: float = f(40.0, lo=0, hi=100, lo_open=True, hi_open=True, doc="volumetric block proportion (paper 40 %)")
     placement: str = f("random", choices=("random", "column"), doc="block placement scheme")
     max_placement_tries: int = f(2000, lo=1)
@@ -264,10 +273,34 @@ class Material:
 
 
 @dataclass
+class BondLawConfig:
+    friction_while_bonded: bool = f(False, doc="YADE's Fn tan(phi) term in an intact bond's shear "
+                                               "strength (PFC's parallel bond has none: false)")
+    moment_strength: bool = f(True, doc="parallel-bond moment stiffnesses and the moment terms "
+                                        "of its failure criterion (checked by the bond tracker)")
+    moment_factor: float = f(1.0, lo=0, hi=1, doc="PFC's moment-contribution factor beta")
+    radius_multiplier: float = f(1.0, lo=0, lo_open=True, doc="PFC's bond radius multiplier lambda")
+    pair_stiffness: str = f("pfc", choices=contract.PAIR_STIFFNESS,
+                            doc="kn of unequal balls: pfc = pi E* r_min^2 / (R1 + R2) (Table 3's "
+                                "meaning); yade = YADE's 2 E R1 R2 / (R1 + R2)")
+
+
+CALIBRATED_SECTIONS = ("block", "soil")
+
+
+@dataclass
 class MaterialsConfig:
-    profile: str = f("table3", choices=("table3",),
+    profile: str = f("calibrated", choices=("table3", "calibrated"),
                      doc="which micro-parameters: table3 = the paper's PFC numbers mapped to YADE, "
-                         "not calibrated for YADE's laws (recorded in spec.json, summary.json, report)")
+                         "not calibrated for YADE's laws; calibrated = the block and soil sections "
+                         "read from calibration files (recorded in spec.json, summary.json, report)")
+    calibration_block: str | None = f(None, doc="block_calibration.yaml of `srmyade calibrate block` "
+                                                "(null: the one shipped with srmyade)")
+    calibration_soil: str | None = f(None, doc="soil_calibration.yaml of `srmyade calibrate soil` "
+                                               "(null: the one shipped, if any; else Table 3's soil)")
+    bond_law: BondLawConfig = field(default_factory=BondLawConfig)
+    calibration_overrides: list[str] = f([], doc="set at load: calibrated keys the config itself "
+                                                 "sets (they win over the calibration file)")
     soil: Material = field(default_factory=lambda: Material(1850.0, 0.2, 10.0, 0.5, 0.5, 0.05))
     block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.0, 1.5, 1.5))
     soil_block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.10))
@@ -294,6 +327,7 @@ class DSTConfig:
     vtk: bool = f(False, doc="write VTK snapshots")
     jobs: int = f(1, lo=1, doc="DST runs in parallel")
     threads: int = f(2, lo=1, doc="yade -j per run")
+    mpi_ranks: int = f(0, lo=0, doc="MPI worker ranks of one DST (mpiexec -n N+1 yade; 0 = serial)")
     timeout_s: float | None = f(None, lo=0, lo_open=True)
     servo_interval_steps: int = f(5, lo=1, doc="steps between top-plate servo updates")
     servo_max_velocity_m_s: float = f(1.0, lo=0, lo_open=True, doc="top-plate speed limit")
@@ -328,6 +362,57 @@ class PostConfig:
     band_bin_mm: float | None = f(None, lo=0, lo_open=True,
                                   doc="band: z-bin height; null: the median ball diameter of the section")
     dpi: int = f(150, lo=50, hi=600, doc="resolution of the PNG figures")
+
+
+@dataclass
+class CalibrateBlockConfig:
+    """``srmyade calibrate block`` (Section 4.3.2, Fig. 15b-d; docs/calibration.md)."""
+    size_mm: float = f(64.0, lo=0, lo_open=True, doc="D of the crushed block (the paper's 64 mm)")
+    library: str = f("builtin:vcctl", doc="library of the default block shape")
+    entry: int = f(0, lo=0, doc="library entry of the default block shape")
+    variant: str = f("intact", choices=("intact", "fractured"),
+                     doc="variant whose point-load UCS is matched to the shale's UCS")
+    seeds: list[int] = f([1, 2, 3], doc="ball-model seeds averaged per evaluation (>= 3)")
+    rmax_over_D: float | None = f(None, lo=0, hi=0.5, lo_open=True,
+                                  doc="resolution (null: block_balls.rmax_over_D)")
+    rate_m_s: float = f(0.05, lo=0, lo_open=True, doc="platen speed (quasi-static: see docs)")
+    max_strain: float = f(0.3, lo=0, hi=1, lo_open=True, hi_open=True, doc="stop of each test")
+    point_load_k: float = f(22.0, lo=0, lo_open=True, doc="UCS = k Is(50) (ISRM 1985)")
+    point_load_k_band: list[float] = f([20.0, 25.0], doc="k range reported beside k")
+    tolerance: float = f(0.10, lo=0, lo_open=True, doc="accept |UCS_eq / target - 1| <= this")
+    search_tolerance: float = f(0.03, lo=0, lo_open=True, doc="stop the search within this")
+    strength_range_mpa: list[float] = f([0.05, 200.0], doc="bond strengths the search may try")
+    max_evaluations: int = f(6, lo=1, doc="bond strengths evaluated at most")
+    n_fractures: int | None = f(None, lo=0, doc="fractures of the fractured curve (null: Eq. 18)")
+    rate_check: bool = f(True, doc="repeat the calibrated test at half the rate")
+    quick_rmax_over_D: float = f(0.0625, lo=0, hi=0.5, lo_open=True, doc="--quick resolution")
+    quick_max_evaluations: int = f(3, lo=1, doc="--quick evaluation budget (one seed)")
+
+
+@dataclass
+class CalibrateSoilConfig:
+    """``srmyade calibrate soil`` (docs/calibration.md, Soil): soil-only DSTs, friction and
+    rolling resistance tuned to the lab's c and phi (targets: ``paper.soil_lab_*``)."""
+    box_diameter_mm: float = f(196.0, lo=0, lo_open=True,
+                               doc="calibration box diameter (196 mm = 20 soil-ball diameters)")
+    height_over_diameter: float = f(0.714, lo=0.1, hi=2.0,
+                                    doc="sample height / box diameter (paper 400/560 = 0.714)")
+    seeds: list[int] = f([1], doc="soil-only samples (seeds) per box; every DST runs on each")
+    friction_range: list[float] = f([0.1, 1.2], doc="soil friction coefficients the tuner may try")
+    rolling_range: list[float] = f([0.0, 0.3], doc="soil rolling-resistance coefficients it may try")
+    initial_step: list[float] = f([0.15, 0.05],
+                                  doc="first finite-difference steps in friction and rolling")
+    trust_radius: float = f(0.5, lo=0, hi=1, lo_open=True,
+                            doc="largest step per iteration, fraction of each parameter range")
+    max_evaluations: int = f(8, lo=1, doc="parameter sets evaluated at most (each = one envelope)")
+    cohesion_tol_kpa: float = f(3.0, lo=0, lo_open=True, doc="accept |c - target| <= this")
+    friction_tol_deg: float = f(1.5, lo=0, lo_open=True, doc="accept |phi - target| <= this")
+    record_interval_mm: float = f(0.2, lo=0, lo_open=True,
+                                  doc="DST record spacing (fine enough to find the peak)")
+    quick_box_diameter_mm: float = f(98.0, lo=0, lo_open=True,
+                                     doc="--quick: box diameter (98 mm = 10 soil-ball diameters)")
+    quick_normal_stresses_kpa: list[float] = f([100.0, 300.0, 500.0], doc="--quick: normal stresses")
+    quick_max_evaluations: int = f(5, lo=1, doc="--quick: parameter sets evaluated at most")
 
 
 @dataclass
@@ -370,6 +455,8 @@ class Config:
     materials: MaterialsConfig = field(default_factory=MaterialsConfig)
     dst: DSTConfig = field(default_factory=DSTConfig)
     post: PostConfig = field(default_factory=PostConfig)
+    calibrate_soil: CalibrateSoilConfig = field(default_factory=CalibrateSoilConfig)
+    calibrate_block: CalibrateBlockConfig = field(default_factory=CalibrateBlockConfig)
     paper: PaperReference = field(default_factory=PaperReference)
 
     @property
@@ -557,6 +644,18 @@ def _cross_check(obj: Any, prefix: str) -> None:
         for i, v in enumerate(obj.variants):
             if v not in VARIANTS:
                 raise ConfigError(f"{p}variants[{i}] = {v!r}: must be one of {', '.join(VARIANTS)}")
+    elif isinstance(obj, CalibrateSoilConfig):
+        _pair(p + "friction_range", obj.friction_range, positive=False)
+        _pair(p + "rolling_range", obj.rolling_range, positive=False)
+        if min(obj.friction_range + obj.rolling_range) < 0:
+            raise ConfigError(f"{p}friction_range / rolling_range: coefficients must be >= 0")
+        if len(obj.initial_step) != 2 or min(obj.initial_step) <= 0:
+            raise ConfigError(f"{p}initial_step = {obj.initial_step}: must be two steps > 0 "
+                              "[friction, rolling]")
+        if not obj.seeds:
+            raise ConfigError(f"{p}seeds: needs at least one sample seed")
+        if not obj.quick_normal_stresses_kpa or min(obj.quick_normal_stresses_kpa) <= 0:
+            raise ConfigError(f"{p}quick_normal_stresses_kpa: needs stresses > 0 kPa")
     elif isinstance(obj, Material):
         if obj.poisson > 10:
             raise ConfigError(f"{p}poisson = {obj.poisson}: ks/kn above 10 is not physical")
@@ -636,10 +735,99 @@ def load_config(source: str | Path | dict | None = None, *, preset: str | None =
     else:
         user = copy.deepcopy(source) if source else {}
     base_name = user.pop("base", None) or preset or "paper"
-    data = _deep_merge(load_preset_dict(base_name), user)
-    if overrides:
-        data = _deep_merge(data, overrides)
+    preset_data = load_preset_dict(base_name)
+    layers = [user] + ([overrides] if overrides else [])
+    data = preset_data
+    for layer in layers:
+        data = _deep_merge(data, layer)
+    overlay = calibration_overlay(data)
+    if overlay:  # calibration over the preset, the config's own keys over the calibration
+        data = _deep_merge(preset_data, overlay)
+        for layer in layers:
+            data = _deep_merge(data, layer)
+        data["materials"]["calibration_overrides"] = sorted(
+            f"materials.{sec}.{k}" for layer in layers for sec, keys in overlay["materials"].items()
+            for k in ((layer.get("materials") or {}).get(sec) or {}) if k in keys)
     return _build(Config, data)
+
+
+SHIPPED_CALIBRATION = {"block": "calibrated_block.yaml", "soil": "calibrated_soil.yaml"}
+# what a calibration file may set, per section
+_CALIBRATION_KEYS = {"block": ("block", "bond_law"), "soil": ("soil",)}
+
+
+def calibration_file(section: str, path: str | None) -> Path | None:
+    """The calibration file of ``section`` (``block`` or ``soil``): ``path``, or the one shipped
+    in ``srmyade/presets`` (None when there is none)."""
+    if path:
+        p = Path(path).expanduser()
+        if not p.is_file():
+            raise ConfigError(f"materials.calibration_{section} = {path!r}: no such file; run "
+                              f"`srmyade calibrate {section} --out DIR` and give "
+                              f"DIR/{section}_calibration.yaml")
+        return p
+    shipped = resources.files("srmyade.presets").joinpath(SHIPPED_CALIBRATION[section])
+    return Path(str(shipped)) if shipped.is_file() else None
+
+
+def calibration_overlay(data: dict) -> dict:
+    """The calibration files' sections as a config overlay when the profile is ``calibrated``
+    (``{}`` otherwise): ``{"materials": {"block": ..., "bond_law": ..., "soil": ...}}``.
+
+    The block file sets ``materials.block`` and ``materials.bond_law`` (a bond strength belongs
+    to the bond law it was calibrated with); the soil file sets ``materials.soil``. A section
+    without a file keeps Table 3's numbers; :func:`materials_profile_label` says which.
+    :func:`load_config` lays the config's own keys over it (recorded in
+    ``materials.calibration_overrides``).
+
+    Raises
+    ------
+    ConfigError
+        A named file is missing or not a calibration file; the block calibration's resolution
+        differs from ``block_balls.rmax_over_D`` (its strength holds at its own resolution only).
+    """
+    mats = data.get("materials") or {}
+    if mats.get("profile") != "calibrated":
+        return {}
+    out: dict = {}
+    for section, keys in _CALIBRATION_KEYS.items():
+        path = calibration_file(section, mats.get(f"calibration_{section}"))
+        if path is None:
+            continue
+        cal = _read_yaml(path)
+        if not isinstance(cal, dict) or section not in cal:
+            raise ConfigError(f"{path}: not a {section} calibration file (no `{section}:` section); "
+                              f"write one with `srmyade calibrate {section}`")
+        for k in keys:
+            if k in cal:
+                out[k] = dict(cal[k])
+        if section == "block":
+            k_cal = (cal.get("calibration") or {}).get("rmax_over_D")
+            k_cfg = (data.get("block_balls") or {}).get("rmax_over_D")
+            if k_cal is not None and k_cfg is not None and abs(float(k_cal) - float(k_cfg)) > 1e-9:
+                raise ConfigError(
+                    f"materials.profile calibrated: {path} was calibrated at r_max = D/"
+                    f"{1 / float(k_cal):.0f} but block_balls.rmax_over_D is {k_cfg} (D/"
+                    f"{1 / float(k_cfg):.0f}); bond strengths do not carry across resolutions: "
+                    f"calibrate at this resolution (`srmyade calibrate block --config CFG`) or "
+                    f"use materials.profile: table3")
+    return {"materials": out} if out else {}
+
+
+def materials_profile_label(mats: MaterialsConfig) -> str:
+    """What made the micro-parameters, for spec.json, summary.json and the report:
+    ``table3``, or ``calibrated (block: FILE; soil: FILE | table3)``."""
+    if mats.profile != "calibrated":
+        return mats.profile
+    parts = []
+    for section in CALIBRATED_SECTIONS:
+        given = getattr(mats, f"calibration_{section}")
+        p = calibration_file(section, given)
+        parts.append(f"{section}: " + (str(p) if given else f"srmyade/presets/{p.name}" if p else "table3"))
+    label = "calibrated (" + "; ".join(parts) + ")"
+    if mats.calibration_overrides:
+        label += " overridden by the config: " + ", ".join(mats.calibration_overrides)
+    return label
 
 
 def config_to_dict(cfg: Config) -> dict:

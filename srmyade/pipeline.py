@@ -293,7 +293,10 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
     def do_sample():
         from srmyade import generate, pack
 
-        gen = generated if generated is not None else generate.load_generated(gen_dir / "generated.npz")
+        if cfg.sample.kind == "soil":  # a soil-only box: the generated blocks are not used
+            gen = None
+        else:
+            gen = generated if generated is not None else generate.load_generated(gen_dir / "generated.npz")
         echo("[sample] ball models and assembly in the shear box")
         from srmyade.run.balance import balance_sample
 

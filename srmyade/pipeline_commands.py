@@ -36,7 +36,9 @@ def _build(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config)
     out = Path(args.out)
-    if args.generated:
+    if cfg.sample.kind == "soil":  # a soil-only box (docs/pack.md): no blocks to generate
+        gs = None
+    elif args.generated:
         gs = load_generated(args.generated)
     else:
         from srmyade.sh import load_library
@@ -80,6 +82,7 @@ def _shared(p: argparse.ArgumentParser) -> None:
 
 
 def _run(cfg, args, *, phantom: bool, scan=None) -> int:
+    from srmyade.config import materials_profile_label
     from srmyade.pipeline import run_pipeline, stage_table
 
     t0 = time.monotonic()
@@ -91,7 +94,7 @@ def _run(cfg, args, *, phantom: bool, scan=None) -> int:
     table = strength_summary(Path(res["report"]).parent / "strength.csv")
     if table:
         print(table)
-        print(f"materials profile: {cfg.materials.profile}"
+        print(f"materials profile: {materials_profile_label(cfg.materials)}"
               + (" (Table 3/4 numbers mapped to YADE, not calibrated)" if cfg.materials.profile == "table3" else ""))
     if Path(res["report"]).exists():
         print(f"report: {Path(res['report']).resolve()}")

@@ -45,7 +45,10 @@ def test_paper_values_match_the_text(paper):
     m = paper.materials
     assert (m.soil.density_kg_m3, m.soil.young_mpa, m.soil.friction, m.soil.rolling) == (1850, 10, 0.5, 0.05)
     assert (m.block.density_kg_m3, m.block.young_mpa, m.block.friction) == (2500, 110, 0.65)
-    assert (m.block.bond_tensile_mpa, m.block.bond_shear_mpa) == (1.5, 1.5)
+    table3 = load_config({"materials": {"profile": "table3"}}).materials
+    assert (table3.block.bond_tensile_mpa, table3.block.bond_shear_mpa) == (1.5, 1.5)
+    # the paper preset's default profile: the shipped block calibration (3.77 MPa bonds)
+    assert m.profile == "calibrated" and 3.0 < m.block.bond_tensile_mpa == m.block.bond_shear_mpa < 4.5
     assert (m.soil_block.young_mpa, m.soil_block.friction, m.soil_block.rolling) == (110, 0.65, 0.10)
     assert m.soil.damping == m.block.damping == 0.2
     # Table 4
@@ -63,7 +66,8 @@ def test_paper_values_match_the_text(paper):
 def test_demo_overrides_paper_but_keeps_materials(paper):
     demo = load_config("demo")
     assert demo.box.diameter_mm < paper.box.diameter_mm
-    assert demo.materials == paper.materials
+    # the demo (D/10 blocks, where the D/20 block calibration does not hold) keeps Table 3's numbers
+    assert demo.materials == load_config({"materials": {"profile": "table3"}}).materials
     assert config_hash(demo) != config_hash(paper)
 
 

@@ -1,7 +1,7 @@
 """One source of defaults: the dataclass defaults of srmyade.config are the paper preset."""
 import dataclasses
 
-from srmyade.config import Config, load_config
+from srmyade.config import Config, _build, load_config, load_preset_dict
 
 
 def _leaves(obj, prefix=""):
@@ -17,10 +17,18 @@ def _leaves(obj, prefix=""):
 
 def test_dataclass_defaults_equal_the_paper_preset():
     defaults = dict(_leaves(Config()))
-    paper = dict(_leaves(load_config("paper")))
+    # the preset file itself, before the calibrated profile overlays its calibration file
+    paper = dict(_leaves(_build(Config, load_preset_dict("paper"))))
     assert defaults.keys() == paper.keys()
     differ = {k: (defaults[k], paper[k]) for k in defaults if defaults[k] != paper[k]}
     assert differ == {}, f"config.py defaults and presets/paper.yaml disagree: {differ}"
+
+
+def test_the_calibrated_profile_changes_only_what_the_calibration_file_sets():
+    raw = dict(_leaves(_build(Config, load_preset_dict("paper"))))
+    cal = dict(_leaves(load_config("paper")))
+    changed = {k for k in raw if raw[k] != cal[k]}
+    assert changed == {"materials.block.bond_tensile_mpa", "materials.block.bond_shear_mpa"}
 
 
 def test_paper_preset_sets_every_key():

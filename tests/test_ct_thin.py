@@ -1,4 +1,5 @@
 """Issue 21: thin fractures, close fracture pairs, pressed pairs of unequal blocks, layout warning."""
+import functools
 import hashlib
 
 import numpy as np
@@ -214,3 +215,136 @@ def test_scan_not_blocks_in_foam_warns():
                                size_range_mm=(12.0, 16.0), fracture_min_block_mm=100)
     comp, n = ndi.label(ok > 1500, structure=np.ones((3, 3, 3), bool))
     assert layout_warning(comp, n) is None
+
+
+@functools.lru_cache(maxsize=1)
+def _boxy_pair_on_ellipsoid():
+    """A boxy block (superellipsoid p = 4.9, D = 17 mm) pressed by a face on a 25 mm ellipsoid.
+
+    The geometry of the phantom seed 102's merged pair (issue 21), at 0.5 mm, 8 % pressed in;
+    truth as in make_phantom (the overlap split by the best-fit plane of the rim where the two
+    surfaces cross). Returns the union mask and the truth volumes (small, big) in mm^3.
+    """
+    from srmyade.ct import phantom as ph
+
+    sp = np.array([0.5, 0.5, 0.5])
+    big = {"semi_axes_mm": np.array([15.7, 12.6, 11.1]), "exponent": 2.0, "rotation": np.eye(3),
+           "center_mm": np.array([17.0, 17.0, 17.0])}
+    rot, r = np.linalg.qr(np.array([[-0.2703, 0.4485, 0.8519], [-0.876, -0.4817, -0.0243],
+                                    [0.3995, -0.7528, 0.5231]]))
+    small = {"semi_axes_mm": np.array([11.9, 8.5, 4.8]), "exponent": 4.9, "rotation": rot * np.sign(np.diag(r))}
+    d = np.array([0.5986, 0.7593, 0.2554]) / np.linalg.norm([0.5986, 0.7593, 0.2554])
+    small["center_mm"] = big["center_mm"] + 0.92 * (ph._radius_along(big, d) + ph._radius_along(small, -d)) * d
+    g = _grid((80, 100, 90), sp)
+    in_big, in_small = (ph._radial_distance(g, b)[0] <= 0 for b in (big, small))
+    p0, n = ph._contact_plane(big, small, np.random.default_rng(0))
+    v_small = np.count_nonzero(in_small & (((g - p0) @ n > 0) | ~in_big)) * 0.125
+    return in_big | in_small, sp, v_small, np.count_nonzero(in_big | in_small) * 0.125 - v_small
+
+
+def test_boxy_block_pressed_by_a_face_is_split_within_3pct():
+    # the deepest surface voxels (crease and face corners) are not planar; the gap plane, iterated
+    # from their rough plane, converges on the contact
+    union, sp, v_small, v_big = _boxy_pair_on_ellipsoid()
+    info = []
+    reg, nb = split_touching(union, sp, min_distance_mm=5.0, min_peak_mm=1.0, info=info)
+    assert nb == 2 and info[0]["method"] == "crease"
+    vols = sorted(np.bincount(reg.ravel())[1:] * 0.125)
+    assert vols[0] == pytest.approx(v_small, rel=0.03)
+    assert vols[1] == pytest.approx(v_big, rel=0.03)
+
+
+def test_crease_plane_iteration_needed_for_boxy_face():
+    # without the iteration (first ring plane, refined once: the previous method) the pair stays merged
+    from srmyade.ct.segment import _crease_plane, _SurfaceHull
+
+    union, sp, v_small, _v_big = _boxy_pair_on_ellipsoid()
+    hull = _SurfaceHull(union, sp)
+    eq = hull.hull.equations
+    depth = -(hull.points @ eq[:, :3].T + eq[:, 3]).max(axis=1)
+    assert _crease_plane(union, sp, hull.points, depth, fractions=(0.6,), iterations=0) is None
+    c, n = _crease_plane(union, sp, hull.points, depth)
+    side = (np.argwhere(union) * sp - c) @ n > 0
+    assert min(side.sum(), (~side).sum()) * 0.125 == pytest.approx(v_small, rel=0.03)
+
+
+def _pair_truth(gap_vox: float, t_vox: float = 2.0) -> dict:
+    """Truth dict (as make_phantom's) of one block holding a parallel pair of plate fractures."""
+    normal = np.array([0.0, 0.0, 1.0])
+    rot = np.eye(3)                       # columns: long, intermediate, normal (z, y, x)
+    sp = 0.5
+    fr = []
+    for k, off in enumerate((-(t_vox + gap_vox) / 2, (t_vox + gap_vox) / 2)):
+        fr.append({"center_mm": (np.array([10.0, 10.0, 10.0]) + off * sp * normal).tolist(), "rotation": rot,
+                   "half_extents_mm": np.array([7.0, 5.0, t_vox * sp / 2]), "volume_mm3": 14 * 10 * t_vox * sp,
+                   "thickness_vox": t_vox, "pair": 1 - k, "gap_vox": gap_vox})
+    return {"blocks": [{"fractures": fr}, {"fractures": []}]}
+
+
+def _row(centre_zyx, lfc=1.0):
+    return {"centroid_x_mm": str(centre_zyx[2]), "centroid_y_mm": str(centre_zyx[1]),
+            "centroid_z_mm": str(centre_zyx[0]), "lfa_mm": "14", "lfb_mm": "10", "lfc_mm": str(lfc)}
+
+
+def test_resolvable_scoring_merges_only_pairs_closer_than_two_voxels():
+    from srmyade.ct.evaluate import resolvable_fracture_truth, score_fractures
+
+    close, far = _pair_truth(1.5), _pair_truth(2.5)
+    rc, rf = resolvable_fracture_truth(close), resolvable_fracture_truth(far)
+    assert len(rc) == 1 and rc[0]["members"] == [0, 1] and len(rf) == 2
+    assert rc[0]["lfc_mm"] == pytest.approx(2.0)           # summed apertures 1 + 1 mm
+    assert rc[0]["span_mm"] == pytest.approx(2.75)         # 1 + 0.75 (1.5 voxels of 0.5 mm) + 1
+    assert rc[0]["center_mm"] == pytest.approx([10.0, 10.0, 10.0])
+    merged = [_row([10.0, 10.0, 10.0], 2.0)]
+    s = score_fractures(merged, close)
+    assert s["match"] == [0] and s["n_true"] == 1
+    s = score_fractures(merged, far)                       # 2.5 voxels apart: a merged detection is one miss
+    assert sorted(s["match"]) == [-1, 0] and s["n_true"] == 1
+    both = [_row(f["center_mm"]) for f in close["blocks"][0]["fractures"]]
+    s = score_fractures(both, close)                       # a resolved close pair is no false positive
+    assert s["match"] != [-1] and s["n_true"] == 2 and s["n_resolved_extra"] == 1
+    assert score_fractures([_row([30.0, 10.0, 10.0])], close)["n_true"] == 0
+
+
+def test_close_pair_merged_detection_measures_the_union():
+    # two 2-voxel cracks with a 1-voxel bridge: one detection, whose aperture is the summed one and
+    # whose centroid is the union's, so the resolvable scoring matches it
+    from srmyade.ct.evaluate import resolvable_fracture_truth
+
+    sp = (0.5, 0.5, 0.5)
+    img, cube, n = _slab_block(sp, [(-0.75, 1.0), (0.75, 1.0)])
+    _lab, info = block_fractures(img, cube, sp, void_level=AIR, min_voxels=8, min_size_mm=0.8)
+    assert len(info) == 1
+    f = info[0]
+    assert f["lfc_mm"] == pytest.approx(2.0, abs=0.5)
+    union = resolvable_fracture_truth(_pair_truth(1.0))[0]
+    assert union["lfc_mm"] == pytest.approx(2.0)
+    centre = (np.array(img.shape) - 1) * np.array(sp) / 2
+    assert np.linalg.norm(np.asarray(f["centroid_zyx_mm"]) - centre) < 0.5
+
+
+def test_block_keeps_descriptors_when_roundness_fails(monkeypatch):
+    # a block whose inscribed sphere cannot be found (full-scan phantom, issue 21) lost its whole
+    # blocks.csv row (volume, sizes, centroid) and so its match; now only roundness is left empty
+    import srmyade.morphology as morph
+    from srmyade.ct.mesh import mask_to_mesh
+    from srmyade.ct.pipeline import _describe_block
+
+    sp = (0.5, 0.5, 0.5)
+    ball = np.linalg.norm(_grid((40, 40, 40), sp) - 9.75, axis=-1) <= 8.0
+    mesh, _info = mask_to_mesh(ball, sp)
+    real = morph.describe_mesh
+
+    def no_inscribed_sphere(m, *, roundness=True, **kw):
+        if roundness:
+            raise ValueError("no interior point found for the inscribed sphere")
+        return real(m, roundness=False, **kw)
+
+    monkeypatch.setattr(morph, "describe_mesh", no_inscribed_sphere)
+    row, warnings = {}, []
+    axes = _describe_block(row, mesh, 7, True, warnings)
+    assert row["volume_mm3"] == pytest.approx(4 / 3 * np.pi * 8.0 ** 3, rel=0.03)
+    assert row["D_mm"] == pytest.approx(16.0, abs=1.0)
+    assert [row[f"centroid_{a}_mm"] for a in "xyz"] == pytest.approx([9.75] * 3, abs=0.1)
+    assert row["roundness"] is None and axes is not None
+    assert len(warnings) == 1 and "block 7: roundness failed" in warnings[0]

@@ -169,7 +169,7 @@ def test_fractured_block_dst(block_runs, block_sample):
     d = np.load(block_sample / "sample.npz")
     assert summ["n_balls"] == int((~d["ball_in_void"]).sum())
     assert summ["n_bonds"] == len(d["bonds"])
-    assert summ["soil_block_contacts_patched"] > 0
+    assert summ["contacts_patched"] > 0
     cr = _check_cracks(run_dir, summ)
     assert len(cr) > 0
     spec = json.loads((run_dir / "spec.json").read_text())

@@ -74,8 +74,8 @@ def _overlap_ratios(pos, r, own, kind):
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     # 140 x 100 mm box, soil r 4.8-5 mm (14 diameters across): the lowest porosity that relaxes
-    # overlap-free here is ~0.50 (measured), so the target is 0.52
-    cfg = _cfg(140, 100, 20.0, (4.8, 5.0), 0.52, 0.15)
+    # overlap-free here is 0.50-0.52 (measured; 0.522 with the volume void rule), so the target is 0.53
+    cfg = _cfg(140, 100, 20.0, (4.8, 5.0), 0.53, 0.15)
     gs = _sphere_set(_blocks_for(cfg, 15, 20), n_frac_block=3)
     out = tmp_path_factory.mktemp("sample")
     build_sample(cfg, gs, out, seed=11, balance=False)

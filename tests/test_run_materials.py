@@ -29,7 +29,7 @@ def test_linear_stiffness_matches_pfc_for_equal_balls():
 
 
 def test_bond_limits_equal_parallel_bond_strength_times_area():
-    m = yade_materials(load_config("paper").materials)["block"]
+    m = yade_materials(load_config({"materials": {"profile": "table3"}}).materials)["block"]
     r1, r2 = 0.005, 0.007
     fn, fs = bond_force_limits(m["normal_cohesion"], m["shear_cohesion"], r1, r2)
     area = math.pi * min(r1, r2) ** 2

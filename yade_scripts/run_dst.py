@@ -39,6 +39,12 @@ from srm_contract import EXIT_BAD_RUN_DIR, EXIT_DIVERGED, SOIL, peak_of  # noqa:
 from yade import O, geom, utils  # noqa: E402
 
 RUN_DIR = os.getcwd()
+#: serial (``srm_common.SerialWorld``) or ``yade.mpy`` subdomains (``srm_mpi.Parallel``, main())
+WORLD = sc.SerialWorld()
+srm_mpi = None  # imported by main() under mpiexec (srm_mpi.py is copied for --mpi runs)
+MPI_NO_CHECKPOINT = ("checkpoints after the start are not written under MPI (YADE 2023.02a: "
+                     "mergeScene aborts on clumps, a re-split after a merge does not "
+                     "redistribute; docs/yade.md, MPI)")
 TS_COLUMNS = ["time_s", "step", "shear_disp_mm", "vertical_disp_mm", "shear_stress_kpa",
               "normal_stress_kpa", "cracks_tensile", "cracks_shear", "unbalanced_force",
               "inertial_number", "coordination", "shear_force_kn", "shear_force_lower_kn",
@@ -177,22 +183,39 @@ def build_scene(spec):
 
 
 # --------------------------------------------------------------------------- measurements
+def _root_pos(body_id, axis):
+    """A boundary body's coordinate, from rank 0 under MPI (it integrates the boundaries)."""
+    return WORLD.bcast(O.bodies[body_id].state.pos[axis] if WORLD.is_root else None)
+
+
 def shear_disp(st):
-    b = O.bodies[st.box["upper"][0]]
-    return b.state.pos[0] - st.x_upper0
+    return _root_pos(st.box["upper"][0], 0) - st.x_upper0
 
 
 def plate_z(st):
-    return O.bodies[st.box["top"]].state.pos[2]
+    return _root_pos(st.box["top"], 2)
+
+
+def set_vel(ids, vel):
+    """Velocity of boundary bodies on every rank that holds them."""
+    for i in ids:
+        b = O.bodies[i]
+        if b is not None:
+            b.state.vel = vel
+
+
+def progress(fraction, message):
+    if WORLD.is_root:
+        sc.progress(fraction, message)
 
 
 def measure(st, d):
     """Forces and stresses now (N, Pa, m^2)."""
     box = st.box
     area = sc.overlap_area(box["R"], d)
-    fn = O.forces.f(box["top"])[2]
-    t_up = -utils.sumForces(box["upper"], (1, 0, 0))
-    t_lo = utils.sumForces(box["lower"], (1, 0, 0))
+    fn = WORLD.force(box["top"], 2)
+    t_up = -WORLD.sum_forces(box["upper"], (1, 0, 0))
+    t_lo = WORLD.sum_forces(box["lower"], (1, 0, 0))
     return {"area": area, "N": fn, "T": t_up, "T_lower": t_lo,
             "sigma": fn / area if area > 0 else float("nan"),
             "tau": t_up / area if area > 0 else float("nan")}
@@ -216,11 +239,8 @@ class Servo:
         self.target, self.gain, self.vmax, self.n, self.ki = target, gain, vmax, interval, ki
 
     def update(self, area):
-        fn = O.forces.f(self.top)[2]
-        kn = 0.0
-        for i in O.interactions.withBody(self.top):
-            if i.isReal:
-                kn += i.phys.kn
+        fn = WORLD.force(self.top, 2)
+        kn = WORLD.kn_sum(self.top)
         if kn <= 0:
             v = -self.vmax
             self.st.servo_vi = 0.0
@@ -230,7 +250,7 @@ class Servo:
             vi = max(-self.vmax, min(self.vmax, vi))
             self.st.servo_vi = vi
             v = max(-self.vmax, min(self.vmax, vp + vi))
-        O.bodies[self.top].state.vel = (0, 0, v)
+        set_vel([self.top], (0, 0, v))
         return fn / area
 
 
@@ -257,14 +277,23 @@ def rotation_snapshot(st, d_mm):
     os.makedirs(os.path.join(RUN_DIR, "rotations"), exist_ok=True)
     path = os.path.join(RUN_DIR, "rotations", "rot_%07.2fmm.csv" % d_mm)
     half = 2.0 * st.r_max_soil
+    rows = []
+    for k, (bid, own) in enumerate(zip(st.ball_ids, st.owner)):
+        if not WORLD.owns(bid):
+            continue
+        s = O.bodies[bid].state
+        p = s.pos
+        if abs(p[1]) < half:
+            rows.append((k, "%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (
+                1e3 * p[0], 1e3 * p[1], 1e3 * p[2], 1e3 * O.bodies[bid].shape.radius, own,
+                s.rot()[1])))
+    rows = WORLD.gather(rows)
+    if not WORLD.is_root:
+        return
     with open(path, "w") as fh:
         fh.write(",".join(ROT_COLUMNS) + "\n")
-        for bid, own in zip(st.ball_ids, st.owner):
-            s = O.bodies[bid].state
-            p = s.pos
-            if abs(p[1]) < half:
-                fh.write("%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (1e3 * p[0], 1e3 * p[1], 1e3 * p[2],
-                         1e3 * O.bodies[bid].shape.radius, own, s.rot()[1]))
+        for _, line in sorted(rows):
+            fh.write(line)
 
 
 def vtk_snapshot(tag):
@@ -288,25 +317,39 @@ class Controls:
         self.every = {k: max(1, int(num[k])) for k in (
             "servo_interval_steps", "crack_interval_steps", "patch_interval_steps",
             "check_interval_steps")}
-        owner_body = sc.owner_lookup(st.ball_ids, np.array(st.owner), len(O.bodies))
-        radius_body = np.zeros(len(O.bodies))
+        n_bodies = len(O.bodies)
+        if WORLD.active:  # subdomain bodies sit after the serial scene's ids
+            n_bodies = max(n_bodies, WORLD.n_bodies_serial + WORLD.size)
+        owner_body = sc.owner_lookup(st.ball_ids, np.array(st.owner), n_bodies)
+        radius_body = np.zeros(n_bodies)
         for bid in st.ball_ids:
-            radius_body[bid] = O.bodies[bid].shape.radius
+            if O.bodies[bid] is not None:
+                radius_body[bid] = O.bodies[bid].shape.radius
         self.has_soil = any(o == SOIL for o in st.owner)
         has_block = any(o >= 0 for o in st.owner)
-        self.patcher = (sc.SoilBlockPatcher(spec, owner_body, radius_body)
+        block_mat = "clump" if spec["variant"] == "unbreakable" else "block"
+        self.patcher = (sc.ContactPatcher(spec, owner_body, radius_body, block_mat)
                         if self.has_soil and has_block else None)
         self.tracker = None
-        if st.bond_pairs:
+        if st.bond_pairs and WORLD.active:  # each rank follows the bonds of its own blocks
+            self.tracker = sc.BondTracker([p for p in st.bond_pairs if WORLD.owns(p[0])],
+                                          owner_body)
+        elif st.bond_pairs:
             if resumed and st.tracker:
-                self.tracker = sc.BondTracker.restore(st.bond_pairs, st.tracker["alive"],
-                                                      st.tracker["counts"], owner_body)
+                self.tracker = sc.BondTracker.restore(
+                    st.bond_pairs, st.tracker["alive"], st.tracker["counts"], owner_body,
+                    law=spec["materials"]["bond_law"], n_moment=st.tracker.get("moment_breaks", 0))
             else:
-                self.tracker = sc.BondTracker(st.bond_pairs, owner_body)
-        self.ts = sc.CsvRecorder(os.path.join(RUN_DIR, "timeseries.csv"), TS_COLUMNS,
-                                 keep_rows=st.ts_rows if resumed else None)
-        self.cr = sc.CsvRecorder(os.path.join(RUN_DIR, "cracks.csv"), CRACK_COLUMNS,
-                                 keep_rows=st.crack_rows if resumed else None)
+                self.tracker = sc.BondTracker(st.bond_pairs, owner_body,
+                                              law=spec["materials"]["bond_law"])
+        if WORLD.is_root:
+            self.ts = sc.CsvRecorder(os.path.join(RUN_DIR, "timeseries.csv"), TS_COLUMNS,
+                                     keep_rows=st.ts_rows if resumed else None)
+            self.cr = sc.CsvRecorder(os.path.join(RUN_DIR, "cracks.csv"), CRACK_COLUMNS,
+                                     keep_rows=st.crack_rows if resumed else None)
+        else:  # under MPI only rank 0 writes
+            self.ts = srm_mpi.NullRecorder(st.ts_rows if resumed else 0)
+            self.cr = srm_mpi.NullRecorder(st.crack_rows if resumed else 0)
         self.limits = divergence_limits(spec, st)
         self.servo = Servo(st, self.target, float(num["servo_gain"]),
                            float(num["servo_max_velocity"]), self.every["servo_interval_steps"],
@@ -317,12 +360,27 @@ class Controls:
         self.st.wall_time_s = time.time() - self.t_start
 
     def counts(self):
-        return self.tracker.state()["counts"] if self.tracker is not None else [0, 0]
+        if self.tracker is None:
+            return [0, 0]
+        if WORLD.active:
+            return [int(v) for v in WORLD.allsum(np.array(self.tracker.state()["counts"]))]
+        return self.tracker.state()["counts"]
+
+    def tracker_state(self):
+        """The tracker's side-car state; under MPI the counters summed over the ranks."""
+        state = self.tracker.state()
+        if WORLD.active:
+            state = {"alive": [], "counts": self.counts(),
+                     "moment_breaks": int(WORLD.allsum(state.get("moment_breaks", 0)))}
+        return state
 
     def track_cracks(self, d, phase):
         new = self.tracker.check()
-        if new:
-            for row in sc.crack_rows(new, {"time_s": O.time, "shear_disp_mm": 1e3 * d, "phase": phase}):
+        rows = sc.crack_rows(new, {"time_s": O.time, "shear_disp_mm": 1e3 * d, "phase": phase}) if new else []
+        if WORLD.active:  # rank 0 writes every rank's cracks, in (ball1, ball2) order per check
+            rows = sorted(WORLD.gather(rows), key=lambda r: (r["ball1"], r["ball2"]))
+        if rows:
+            for row in rows:
                 self.cr.add(row)
             self.st.crack_rows = self.cr.n
 
@@ -331,6 +389,10 @@ class Controls:
         if self.tracker is not None:
             self.track_cracks(d, phase)
             self.st.tracker = self.tracker.state()
+        if WORLD.active:  # the scene is distributed: only the pre-split checkpoint exists
+            if MPI_NO_CHECKPOINT not in self.st.warnings:
+                self.st.warnings.append(MPI_NO_CHECKPOINT)
+            return
         sc.save_checkpoint(RUN_DIR, self.st.to_json())
         self.st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
 
@@ -351,12 +413,13 @@ class Controls:
             cost["patcher"] += time.time() - t0
         if step % every["check_interval_steps"] == 0:
             t0 = time.time()
-            why = sc.check_divergence(self.limits)
+            why = (srm_mpi.check_divergence(WORLD, self.limits) if WORLD.active
+                   else sc.check_divergence(self.limits))
             cost["checks"] += time.time() - t0
             if why:
                 self.wall()
                 if self.tracker is not None:
-                    st.tracker = self.tracker.state()
+                    st.tracker = self.tracker_state()
                 diverge(self.spec, st, why)
 
     def close(self):
@@ -388,25 +451,25 @@ def consolidate(spec, st, c, resumed):
             c.servo.update(area0)
         c.after_step(k, 0.0, "consolidation")
         if k % every["check_interval_steps"] == 0:
-            sig = O.forces.f(st.box["top"])[2] / area0
+            sig = WORLD.force(st.box["top"], 2) / area0
             err = abs(sig - target) / target
-            unb = utils.unbalancedForce()
+            unb = WORLD.unbalanced_force()
             ok_count = ok_count + 1 if (err < 0.5 * tol and unb < cu) else 0
             if k % (10 * every["check_interval_steps"]) == 0:
-                sc.progress(0.1 * min(1.0, max(sig, 0.0) / target),
+                progress(0.1 * min(1.0, max(sig, 0.0) / target),
                             "consolidation step %d sigma %.1f kPa unbalanced %.3g" % (k, sig / 1e3, unb))
             if ok_count >= 3:
                 break
     else:
         st.warnings.append("consolidation stopped at max_consolidation_steps = %d before "
-                           "balance (unbalanced force %.3g)" % (max_steps, utils.unbalancedForce()))
+                           "balance (unbalanced force %.3g)" % (max_steps, WORLD.unbalanced_force()))
     if book is not None:
         st.energy_consolidation = book.balance()
         O.trackEnergy = False
     c.patch()
     # start of shear
     st.phase = "shear"
-    st.x_upper0 = O.bodies[st.box["upper"][0]].state.pos[0]
+    st.x_upper0 = _root_pos(st.box["upper"][0], 0)
     st.z_top0 = plate_z(st)
     st.H = st.z_top0 - st.box["z0"]
     mat = "soil" if c.has_soil else ("clump" if st.clump_ids else "block")
@@ -414,9 +477,9 @@ def consolidate(spec, st, c, resumed):
     v = float(num["shear_velocity"])
     st.I_nominal = v / st.H * st.d_mean * math.sqrt(st.rho / target)
     for b in O.bodies:
-        b.state.refOri = b.state.ori
-    for i in st.box["upper"]:
-        O.bodies[i].state.vel = (v, 0, 0)
+        if b is not None:
+            b.state.refOri = b.state.ori
+    set_vel(st.box["upper"], (v, 0, 0))
     c.wall()
     c.checkpoint(0.0, "consolidation")
 
@@ -426,18 +489,21 @@ def record(spec, st, c, d, v):
     tol = float(spec["numerics"]["stress_tolerance"])
     m = measure(st, d)
     c.wall()
-    unb = utils.unbalancedForce()
+    unb = WORLD.unbalanced_force()
     I = v / st.H * st.d_mean * math.sqrt(st.rho / max(m["sigma"], 1e-9))
     counts = c.counts()
+    coord, ke = WORLD.coordination(), WORLD.kinetic_energy()
+    floor = WORLD.force(st.box["floor"], 2)
+    vdisp = plate_z(st) - st.z_top0
     c.ts.add({"time_s": O.time, "step": O.iter, "shear_disp_mm": 1e3 * d,
-              "vertical_disp_mm": 1e3 * (plate_z(st) - st.z_top0),
+              "vertical_disp_mm": 1e3 * vdisp,
               "shear_stress_kpa": m["tau"] / 1e3, "normal_stress_kpa": m["sigma"] / 1e3,
               "cracks_tensile": counts[0], "cracks_shear": counts[1],
               "unbalanced_force": unb, "inertial_number": I,
-              "coordination": utils.avgNumInteractions(), "shear_force_kn": m["T"] / 1e3,
+              "coordination": coord, "shear_force_kn": m["T"] / 1e3,
               "shear_force_lower_kn": m["T_lower"] / 1e3, "normal_force_kn": m["N"] / 1e3,
-              "area_mm2": 1e6 * m["area"], "kinetic_energy_j": utils.kineticEnergy(),
-              "floor_force_kn": O.forces.f(st.box["floor"])[2] / 1e3})
+              "area_mm2": 1e6 * m["area"], "kinetic_energy_j": ke,
+              "floor_force_kn": floor / 1e3})
     st.ts_rows = c.ts.n
     if d > 0:
         st.stats_unb.append(unb)
@@ -465,18 +531,18 @@ def shear(spec, st, c):
         if d >= st.next_record - 1e-12 or d >= D:
             m = record(spec, st, c, d, v)
             st.next_record = (math.floor(d / rec + 1e-9) + 1) * rec
-            sc.progress(0.1 + 0.9 * min(1.0, d / D), "shear %.2f/%.2f mm tau %.1f kPa sigma %.1f kPa"
+            progress(0.1 + 0.9 * min(1.0, d / D), "shear %.2f/%.2f mm tau %.1f kPa sigma %.1f kPa"
                         % (1e3 * d, 1e3 * D, m["tau"] / 1e3, m["sigma"] / 1e3))
             if d >= D:
                 break
-            if ckpt_mm and (st.next_checkpoint_d is None or d >= st.next_checkpoint_d):
+            if ckpt_mm and not WORLD.active and (st.next_checkpoint_d is None or d >= st.next_checkpoint_d):
                 if st.next_checkpoint_d is not None:
                     st.shear_wall_s = time.time() - t_shear0
                     c.checkpoint(d)
                 st.next_checkpoint_d = (math.floor(1e3 * d / float(ckpt_mm) + 1e-9) + 1) * float(ckpt_mm) / 1e3
         while st.next_snapshot < len(snaps) and 1e3 * d >= snaps[st.next_snapshot] - 1e-9:
             rotation_snapshot(st, snaps[st.next_snapshot])
-            if out["vtk"]:
+            if out["vtk"] and not WORLD.active:
                 vtk_snapshot("%07.2fmm" % snaps[st.next_snapshot])
             st.next_snapshot += 1
         O.step()
@@ -485,7 +551,7 @@ def shear(spec, st, c):
         if k % c.every["servo_interval_steps"] == 0:
             c.servo.update(sc.overlap_area(R, shear_disp(st)))
         c.after_step(k, d, "shear")
-        if k % 200 == 0 and time.time() - t_ckpt > ckpt_s:
+        if k % 200 == 0 and not WORLD.active and time.time() - t_ckpt > ckpt_s:
             st.shear_wall_s = time.time() - t_shear0
             c.wall()
             c.checkpoint(d)
@@ -499,11 +565,11 @@ def shear(spec, st, c):
 def finish(spec, st, c):
     """Last crack check, quasi-static and servo checks, benchmark loops; ``summary.json``."""
     num, out = spec["numerics"], spec["output"]
-    if out["vtk"]:
+    if out["vtk"] and not WORLD.active:
         vtk_snapshot("end")
     if c.tracker is not None:
         c.track_cracks(shear_disp(st), "shear")
-        st.tracker = c.tracker.state()
+        st.tracker = c.tracker_state()
     max_I = float(num["max_inertial_number"])
     max_unb = float(num["max_unbalanced_force"])
     if st.stats_unb:
@@ -521,7 +587,9 @@ def finish(spec, st, c):
     c.close()
     extra = {}
     bare = int(num["bare_loop_steps"])
-    if bare > 0:  # benchmark: the same scene stepped without any of our control code
+    if WORLD.active:
+        extra["mpi"] = mpi_stats(st)
+    elif bare > 0:  # benchmark: the same scene stepped without any of our control code
         t0 = time.time()
         for _ in range(bare):
             O.step()
@@ -548,7 +616,11 @@ def summary(spec, st, status, extra=None):
             pass
     num = spec["numerics"]
     tr = st.tracker or {"counts": [0, 0]}
-    n_clumps_end = sum(1 for b in O.bodies if b is not None and b.isClump)
+    n_clumps_end = WORLD.allsum(sum(1 for b in O.bodies if b is not None and b.isClump
+                                    and WORLD.owns(b.id)))
+    n_patched = WORLD.allsum(st.n_patched)
+    if not WORLD.is_root:  # under MPI rank 0 writes the summary
+        return {}
     out = {
         "status": status, "test": "dst", "variant": spec["variant"],
         "materials_profile": spec["materials_profile"],
@@ -558,6 +630,8 @@ def summary(spec, st, status, extra=None):
         "n_balls": st.n_balls, "n_bonds": st.n_bonds,
         "n_clumps": len(st.clump_ids), "n_clumps_end": n_clumps_end,
         "cracks_tensile": int(tr["counts"][0]), "cracks_shear": int(tr["counts"][1]),
+        "cracks_by_moment": int(tr.get("moment_breaks", 0)),
+        "bond_law": spec["materials"]["bond_law"],
         "steps": int(O.iter), "consolidation_steps": st.consolidation_steps,
         "shear_steps": st.shear_steps, "wall_time_s": round(st.wall_time_s, 2),
         "shear_wall_time_s": round(st.shear_wall_s, 2),
@@ -572,7 +646,7 @@ def summary(spec, st, status, extra=None):
         "inertial_number_max": max(st.stats_I) if st.stats_I else None,
         "unbalanced_force_median_shear": float(np.median(st.stats_unb)) if st.stats_unb else None,
         "sample_height_mm": 1e3 * st.H,
-        "soil_block_contacts_patched": st.n_patched,
+        "contacts_patched": n_patched,
         "threads": int(os.environ.get("OMP_NUM_THREADS", "0") or 0),
         "last_checkpoint": st.last_checkpoint, "warnings": st.warnings,
         "resumed": st.resumed,
@@ -600,13 +674,52 @@ def diverge(spec, st, reason):
     st.warnings.append("diverged: " + reason)
     summary(spec, st, "diverged", {"reason": reason, "error": "simulation diverged at step %d (t = %.4g s): %s; "
                                             "reduce numerics.timestep_safety" % (O.iter, O.time, reason)})
-    print("srmyade: DIVERGED: %s" % reason)
-    sys.stdout.flush()
-    os._exit(EXIT_DIVERGED)
+    if WORLD.is_root:
+        print("srmyade: DIVERGED: %s" % reason)
+    WORLD.abort(EXIT_DIVERGED)  # under MPI every rank reached the same decision
+
+
+def mpi_stats(st):
+    """Summary block of an MPI run: ranks, balls per rank, lost bodies, communication share."""
+    comm = WORLD.gather([WORLD.comm_time()])
+    return {"ranks": WORLD.size, "workers": WORLD.size - 1,
+            "balls_per_rank": st.mpi["balls_per_rank"], "slab_edges_m": st.mpi["edges"],
+            "n_balls_end": WORLD.count_owned_balls(st.ball_ids),
+            "comm_time_s_per_rank": [round(t, 3) for t in comm],
+            "comm_share": (float(np.mean(comm[1:])) / st.wall_time_s
+                           if WORLD.is_root and st.wall_time_s > 0 and len(comm) > 1 else None)}
+
+
+def start_mpi(spec, st):
+    """Decompose and distribute the scene (every rank built it identically)."""
+    if spec["density_scaling"]["enabled"] or spec["numerics"]["energy_check"] or \
+            int(spec["numerics"]["bare_loop_steps"]) > 0:
+        raise sc.SpecError("density scaling, numerics.energy_check and bare_loop_steps are not "
+                           "supported under MPI; run without --mpi")
+    box = st.box
+    st.mpi = srm_mpi.assign_subdomains(WORLD, st.ball_ids, st.owner, st.clump_ids,
+                                       box["lower"] + box["upper"] + [box["floor"], box["top"]])
+    r_min = min(O.bodies[i].shape.radius for i in st.ball_ids)
+    srm_mpi.split(WORLD, 0.5 * r_min)
 
 
 # --------------------------------------------------------------------------- main
 def main():
+    global WORLD, srm_mpi
+    if sc.mpi_world_size() <= 1:
+        return run()
+    import srm_mpi as mpi_module
+    srm_mpi = mpi_module
+    WORLD = srm_mpi.make_world()
+    try:
+        run()
+    except SystemExit:
+        raise
+    except BaseException as exc:  # one rank failing must not leave the others waiting
+        WORLD.fail(exc)
+
+
+def run():
     resumed = "--resume" in sys.argv[1:]
     try:
         spec = sc.read_spec(RUN_DIR)
@@ -618,22 +731,31 @@ def main():
             st.resumed += 1
         else:
             st = build_scene(spec)
+        if WORLD.active:
+            if resumed and (st.phase != "consolidation" or st.consolidation_steps):
+                raise sc.SpecError("checkpoint.json is from step %d of a run: a mid-run checkpoint "
+                                   "cannot be resumed under MPI (the split drops contact history "
+                                   "across subdomains); resume without --mpi" % st.consolidation_steps)
+            if WORLD.is_root and not resumed:  # the only checkpoint of an MPI run: before the split
+                sc.save_checkpoint(RUN_DIR, st.to_json())
+                st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
+            start_mpi(spec, st)
     except sc.SpecError as exc:
-        print("srmyade: error: %s" % exc)
-        sys.stdout.flush()
-        os._exit(EXIT_BAD_RUN_DIR)
-    sc.progress(0.0, "variant %s, %d balls, %d bonds, dt %.3g s%s" % (
+        if WORLD.is_root:
+            print("srmyade: error: %s" % exc)
+        WORLD.abort(EXIT_BAD_RUN_DIR)
+    progress(0.0, "variant %s, %d balls, %d bonds, dt %.3g s%s" % (
         spec["variant"], st.n_balls, st.n_bonds, O.dt, " (resumed)" if resumed else ""))
     c = Controls(spec, st, resumed)
     if st.phase == "consolidation":
         consolidate(spec, st, c, resumed)
     shear(spec, st, c)
     res = finish(spec, st, c)
-    sc.progress(1.0, "done: peak %.1f kPa at %.2f mm%s" % (
-        res["peak_shear_stress_kpa"], res["shear_disp_at_peak_mm"],
-        " (still rising at the end)" if res["peak_at_end"] else ""))
-    sys.stdout.flush()
-    os._exit(0)
+    if WORLD.is_root:
+        progress(1.0, "done: peak %.1f kPa at %.2f mm%s" % (
+            res["peak_shear_stress_kpa"], res["shear_disp_at_peak_mm"],
+            " (still rising at the end)" if res["peak_at_end"] else ""))
+    WORLD.abort(0)
 
 
 main()

@@ -9,7 +9,8 @@ placed on a fixed floor wall; the top wall moves down at ``numerics.rate`` (m/s)
 ``force_displacement.csv`` (``time_s, axial_disp_mm, axial_force_kn, axial_strain,
 cracks_tensile, cracks_shear``), ``cracks.csv``, ``summary.json`` (peak force, displacement at
 peak, crack counts, status). Stops at ``numerics.max_strain`` or, once a bond has broken, when
-the force has dropped below ``(1 - post_peak_drop)`` of the peak. Exit code 3 = diverged, 2 = bad run directory.
+the force has stayed below ``(1 - post_peak_drop)`` of the peak for ``post_peak_hold_strain``
+of axial strain. Exit code 3 = diverged, 2 = bad run directory.
 """
 from __future__ import annotations
 
@@ -76,7 +77,14 @@ def main():
     num = spec["numerics"]
     t0 = time.time()
     owner_body = sc.owner_lookup(st["ball_ids"], np.full(st["n_balls"], int(spec["block"])), len(O.bodies))
-    tracker = sc.BondTracker(st["pairs"], owner_body) if st["pairs"] else None
+    law = spec["materials"]["bond_law"]
+    tracker = sc.BondTracker(st["pairs"], owner_body, law=law) if st["pairs"] else None
+    radius_body = np.zeros(len(O.bodies))
+    for bid in st["ball_ids"]:
+        radius_body[bid] = O.bodies[bid].shape.radius
+    # block-block contacts re-made after a bond broke get PFC's kn of unequal balls
+    patcher = sc.ContactPatcher(spec, owner_body, radius_body) if law["pair_stiffness"] == "pfc" else None
+    pi_steps = max(1, int(num["patch_interval_steps"]))
     fd = sc.CsvRecorder(os.path.join(RUN_DIR, "force_displacement.csv"), FD_COLUMNS)
     cr = sc.CsvRecorder(os.path.join(RUN_DIR, "cracks.csv"), CRACK_COLUMNS)
     rate = float(num["rate"])
@@ -85,6 +93,8 @@ def main():
     rec = max(1, int(num["record_interval_steps"]))
     ci = max(1, int(num["crack_interval_steps"]))
     drop = float(num["post_peak_drop"])
+    hold = float(num["post_peak_hold_strain"])
+    low_since = None
     w = st["width"]
     limits = {"ke_max": 1e3, "lo": (-2 * w, -2 * w, -2 * st["r_max"]),
               "hi": (2 * w, 2 * w, st["height"] + 2 * st["r_max"])}
@@ -98,6 +108,8 @@ def main():
             new = tracker.check()
             for row in sc.crack_rows(new, {"time_s": O.time, "axial_disp_mm": 1e3 * d}):
                 cr.add(row)
+        if patcher is not None and k % pi_steps == 0:
+            patcher.patch_all()
         if k % rec == 0:
             f = O.forces.f(st["top"])[2]
             c = tracker.state()["counts"] if tracker is not None else [0, 0]
@@ -113,10 +125,13 @@ def main():
                 break
             if k % (20 * rec) == 0:
                 sc.progress(d / d_max, "ucs %.3f/%.3f mm force %.3f kN" % (1e3 * d, 1e3 * d_max, f / 1e3))
-            # the post-peak stop applies once the block has started to fail (a bond broke):
-            # before that the free block's first contacts with the plates bounce (a few N)
+            # the post-peak stop applies once the block has started to fail (a bond broke) and
+            # the force has stayed below (1 - drop) of the peak for hold of axial strain: before
+            # that the free block's contacts with the plates rattle (single records dip)
             failing = sum(c) > 0 or tracker is None
-            if d >= d_max or (failing and peak > 0 and d > d_peak and f < (1 - drop) * peak):
+            low = failing and peak > 0 and d > d_peak and f < (1 - drop) * peak
+            low_since = (low_since if low_since is not None else d) if low else None
+            if d >= d_max or (low and d - low_since >= hold * st["height"]):
                 break
     if tracker is not None:
         for row in sc.crack_rows(tracker.check(), {"time_s": O.time, "axial_disp_mm": 1e3 * rate * O.time}):
@@ -126,7 +141,9 @@ def main():
     c = tracker.state()["counts"] if tracker is not None else [0, 0]
     out = {"status": status, "test": "ucs", "variant": spec["variant"], "block": int(spec["block"]),
            "materials_profile": spec["materials_profile"],
-           "n_balls": st["n_balls"], "n_bonds": len(st["pairs"]),
+           "n_balls": st["n_balls"], "n_bonds": len(st["pairs"]), "bond_law": law,
+           "cracks_by_moment": tracker.n_moment if tracker is not None else 0,
+           "contacts_patched": patcher.n_patched if patcher is not None else 0,
            "peak_force_kn": peak / 1e3, "axial_disp_at_peak_mm": 1e3 * d_peak,
            "block_height_mm": 1e3 * st["height"], "cracks_tensile": c[0], "cracks_shear": c[1],
            "steps": int(O.iter), "timestep_s": O.dt, "critical_timestep_s": st["dt_crit"],

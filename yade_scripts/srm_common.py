@@ -9,7 +9,7 @@ Contents, in the order a script uses them:
 * :func:`read_spec`, :func:`load_variant` -- ``spec.json`` and the ball set of a variant;
 * :func:`make_materials`, :func:`add_balls`, :func:`make_engines` -- the YADE scene;
 * :func:`make_bonds`, :class:`BondTracker` -- bonds inside blocks, tensile/shear cracks;
-* :class:`SoilBlockPatcher` -- per-pair stiffness / rolling of soil-block contacts;
+* :class:`ContactPatcher` -- per-pair stiffness / rolling of soil-block and block-block contacts;
 * :class:`CsvRecorder`, :func:`write_json`, :func:`progress` -- outputs;
 * :func:`check_divergence` -- NaN, kinetic-energy blow-up, balls leaving the box;
 * :func:`save_checkpoint`, :func:`load_checkpoint` -- ``O.save`` + JSON side-car.
@@ -196,7 +196,12 @@ def make_bonds(bonds, ball_ids, spec):
     Each bond gets ``normalAdhesion = normal_cohesion * min(R1, R2)**2`` and ``shearAdhesion =
     shear_cohesion * min(R1, R2)**2`` (N; the law's limits), ``unp = penetrationDepth`` so a bond
     made across a gap starts force-free, and an unlimited bending moment while intact
-    (``maxRollPl = -1``). Pairs in different blocks never reach here (see :func:`load_variant`).
+    (``maxRollPl = -1``). The bond law (``spec["materials"]["bond_law"]``) then sets
+    ``cohesionDisablesFriction`` (no Fn tan(phi) in the intact bond's shear strength unless
+    ``friction_while_bonded``), PFC's kn and ks of unequal balls (``pair_stiffness = "pfc"``) and,
+    with ``moment_strength``, the parallel bond's moment stiffnesses kr = kn Rb^2 / 4 and
+    ktw = ks Rb^2 / 2 (Rb = lambda min(R1, R2)). Pairs in different blocks never reach here
+    (see :func:`load_variant`).
 
     Returns
     -------
@@ -204,41 +209,87 @@ def make_bonds(bonds, ball_ids, spec):
         Body-id pairs of the bonds created, in order.
     """
     m = spec["materials"]["block"]
+    law = spec["materials"]["bond_law"]
     sn, ss = float(m["normal_cohesion"]), float(m["shear_cohesion"])
+    young, ratio = float(m["young"]), float(m["poisson"])
+    lam = float(law["radius_multiplier"])
+    pfc, moments = law["pair_stiffness"] == "pfc", bool(law["moment_strength"])
     out = []
     for a, b in bonds:
         ia, ib = int(ball_ids[a]), int(ball_ids[b])
         i = utils.createInteraction(ia, ib)
         ph, ge = i.phys, i.geom
-        rmin = min(O.bodies[ia].shape.radius, O.bodies[ib].shape.radius)
+        r1, r2 = O.bodies[ia].shape.radius, O.bodies[ib].shape.radius
+        rmin = min(r1, r2)
         ph.cohesionBroken = False
         ph.normalAdhesion = sn * rmin ** 2
         ph.shearAdhesion = ss * rmin ** 2
         ph.unp = ge.penetrationDepth
         ph.maxRollPl = -1.0
         ph.fragile = True
+        ph.cohesionDisablesFriction = not law["friction_while_bonded"]
+        if pfc:
+            ph.kn = float(contract.pair_kn(young, r1, r2, "pfc"))
+            ph.ks = ratio * ph.kn
+        if moments:
+            rb = lam * rmin
+            ph.kr = 0.25 * ph.kn * rb * rb
+            ph.ktw = 0.5 * ph.ks * rb * rb
         out.append((ia, ib))
     return out
+
+
+def _set_broken(ph):
+    """The state of a bond after it broke: no adhesion, no moment (block-block has no rolling)."""
+    ph.cohesionBroken = True
+    ph.normalAdhesion = 0.0
+    ph.shearAdhesion = 0.0
+    ph.maxRollPl = 0.0
+    ph.ktw = 0.0
+    ph.moment_twist = yade.Vector3(0, 0, 0)
 
 
 class BondTracker:
     """Follows every intact bond; a vanished interaction is a tensile crack, a bond whose
     ``cohesionBroken`` flag is set is a shear crack. Each bond is reported once.
 
+    With the bond law's ``moment_strength`` the check also applies PFC's parallel-bond criterion
+    with its moment terms (:func:`srm_contract.parallel_bond_failures`: sigma = -Fn/A + beta |Mb|
+    Rb/I against the tensile strength, tau = |Fs|/A + beta |Mt| Rb/J against the shear strength),
+    which YADE 2023.02a's law does not: a bond past it is broken here (tensile or shear by the
+    criterion that failed) and counted in ``n_moment``.
+
     A shear-broken bond that also separates within one check interval reads as tensile;
     the interval (``numerics.crack_interval_steps``) is kept short to make that rare.
     """
 
-    def __init__(self, pairs, owner_of_body):
+    def __init__(self, pairs, owner_of_body, law=None):
         self.pairs = [tuple(map(int, p)) for p in pairs]
         self.owner_of_body = owner_of_body
         self.refs = [O.interactions[a, b] for a, b in self.pairs]
         self.alive = list(range(len(self.pairs)))
         self.n_tensile = 0
         self.n_shear = 0
+        self._set_law(law, n_moment=0)
+
+    def _set_law(self, law, n_moment):
+        """Per-bond radius and strengths (N) of the moment check, from the intact bonds."""
+        self.n_moment = int(n_moment)
+        self.beta = float(law["moment_factor"]) if law and law["moment_strength"] else 0.0
+        n = len(self.pairs)
+        self.rbar, self.t_lim, self.s_lim = np.zeros(n), np.zeros(n), np.zeros(n)
+        if not self.beta:
+            return
+        lam = float(law["radius_multiplier"])
+        for k in self.alive:
+            a, b = self.pairs[k]
+            self.rbar[k] = lam * min(O.bodies[a].shape.radius, O.bodies[b].shape.radius)
+            ref = self.refs[k]
+            if ref is not None and ref.isReal:
+                self.t_lim[k], self.s_lim[k] = ref.phys.normalAdhesion, ref.phys.shearAdhesion
 
     @classmethod
-    def restore(cls, pairs, alive, counts, owner_of_body):
+    def restore(cls, pairs, alive, counts, owner_of_body, law=None, n_moment=0):
         """Rebuild after ``O.load`` from the side-car (pairs still intact, counters)."""
         t = cls.__new__(cls)
         t.pairs = [tuple(map(int, p)) for p in pairs]
@@ -252,7 +303,23 @@ class BondTracker:
             except IndexError:  # erased between the last check and the save: tensile
                 t.refs[k] = None
         t.n_tensile, t.n_shear = int(counts[0]), int(counts[1])
+        t._set_law(law, n_moment)
         return t
+
+    def _moment_failures(self, intact):
+        """Indices (into ``intact``) failing the parallel-bond criterion, and their kinds."""
+        fn, fs, mb, mt = (np.empty(len(intact)) for _ in range(4))
+        for j, k in enumerate(intact):
+            ref = self.refs[k]
+            ph = ref.phys
+            fn[j] = ph.normalForce.dot(ref.geom.normal)
+            fs[j] = ph.shearForce.norm()
+            mb[j] = ph.moment_bending.norm()
+            mt[j] = ph.moment_twist.norm()
+        idx = np.asarray(intact, int)
+        tens, shear = contract.parallel_bond_failures(fn, fs, mb, mt, self.rbar[idx], self.t_lim[idx],
+                                                      self.s_lim[idx], self.beta)
+        return np.flatnonzero(tens | shear), tens
 
     def check(self):
         """Return the new cracks as ``[(type, id1, id2, block)]`` and drop them from the set."""
@@ -263,12 +330,23 @@ class BondTracker:
                 kind = "tensile"
             elif ref.phys.cohesionBroken:
                 kind = "shear"
-                ref.phys.maxRollPl = 0.0  # a broken bond keeps no moment (block-block: no rolling)
+                _set_broken(ref.phys)
             else:
                 keep.append(k)
                 continue
             a, b = self.pairs[k]
             new.append((kind, a, b, int(self.owner_of_body[a])))
+        if self.beta and keep:
+            fail, tens = self._moment_failures(keep)
+            for j in fail:
+                k = keep[j]
+                _set_broken(self.refs[k].phys)
+                a, b = self.pairs[k]
+                new.append(("tensile" if tens[j] else "shear", a, b, int(self.owner_of_body[a])))
+            self.n_moment += len(fail)
+            if len(fail):
+                gone = set(int(j) for j in fail)
+                keep = [k for j, k in enumerate(keep) if j not in gone]
         self.alive = keep
         for kind, *_ in new:
             if kind == "tensile":
@@ -279,7 +357,8 @@ class BondTracker:
 
     def state(self):
         """JSON-able state for checkpoints."""
-        return {"alive": self.alive, "counts": [self.n_tensile, self.n_shear]}
+        return {"alive": self.alive, "counts": [self.n_tensile, self.n_shear],
+                "moment_breaks": self.n_moment}
 
 
 def crack_rows(cracks, extra):
@@ -293,52 +372,81 @@ def crack_rows(cracks, extra):
 
 
 # --------------------------------------------------------------------------- soil-block pairs
-class SoilBlockPatcher:
-    """Give soil-block ball contacts their own Table 3 parameters.
+class ContactPatcher:
+    """Give ball contacts the stiffness and rolling of Table 3's meaning, pair by pair.
 
     ``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys`` mixes materials (kn = 2E1R1E2R2/(E1R1+E2R2),
-    rolling limit min(etaRoll_i R_i)); the soil-block pair needs E_sb, mu_sb (``MatchMaker`` on
-    friction, set on the Ip2) and mu_r,sb. Every ``interval`` steps the new soil-block
-    interactions are found and patched: ``kn = 2 E_sb R1 R2/(R1+R2)``, ``ks = (ks/kn)_sb kn``,
-    ``kr = alpha_kr ks R1 R2``, ``maxRollPl = mu_r,sb R1 R2/(R1+R2)``. The current normal force
-    is kept when kn changes (``unp = un - kn_old/kn_new (un - unp)``), shear force and moment
-    are incremental and kept as they are. A patched contact is recognised by its ``kn``.
+    rolling limit min(etaRoll_i R_i)). Every ``interval`` steps the new contacts are found and
+    patched:
+
+    * soil-block (and soil-clump) contacts get E_sb, mu_r,sb: ``kn`` by :func:`srm_contract.pair_kn`
+      (``bond_law.pair_stiffness``: PFC's pi E* r_min^2/(R1+R2), or YADE's 2 E R1R2/(R1+R2)),
+      ``ks = (ks/kn)_sb kn``, rolling stiffness ``kr = ks Rr^2`` (PFC's rolling resistance,
+      Rr = R1R2/(R1+R2); ``"yade"``: alpha_kr ks R1 R2) and ``maxRollPl = mu_r,sb Rr``;
+    * with ``pair_stiffness = "pfc"``, block-block contacts that are not intact bonds (between
+      blocks, or re-made after a bond broke) get PFC's kn of their block material; bonds already
+      carry it (:func:`make_bonds`). Soil-soil contacts keep YADE's kn (radii within 4 %: < 4 %).
+
+    The current normal force is kept when kn changes (``unp = un - kn_old/kn_new (un - unp)``);
+    shear force and moment are incremental and kept as they are. A patched contact is
+    recognised by its ``kn``.
     """
 
-    def __init__(self, spec, owner_of_body, radius_of_body):
-        sb = spec["materials"]["soil_block"]
+    def __init__(self, spec, owner_of_body, radius_of_body, block_material="block"):
+        mats = spec["materials"]
+        sb = mats["soil_block"]
+        self.mode = mats["bond_law"]["pair_stiffness"]
         self.E = float(sb["young"])
         self.ratio = float(sb["poisson"])
         self.mu_r = float(sb["rolling"])
         self.alpha_kr = float(sb["alpha_kr"])
+        bm = mats[block_material]
+        self.E_block, self.ratio_block = float(bm["young"]), float(bm["poisson"])
         self.owner = [int(v) for v in owner_of_body]  # lists index faster than numpy
         self.radius = [float(v) for v in radius_of_body]
         self.n_patched = 0
 
+    def _patch_soil_block(self, i, ph, r1, r2):
+        kn = float(contract.pair_kn(self.E, r1, r2, self.mode))
+        if abs(ph.kn - kn) <= 1e-9 * kn:
+            return 0
+        un = i.geom.penetrationDepth
+        ph.unp = un - (ph.kn / kn) * (un - ph.unp)
+        ph.kn = kn
+        ph.ks = self.ratio * kn
+        rr = r1 * r2 / (r1 + r2)
+        ph.kr = ph.ks * rr * rr if self.mode == "pfc" else self.alpha_kr * ph.ks * r1 * r2
+        ph.ktw = 0.0
+        ph.maxRollPl = self.mu_r * rr
+        return 1
+
+    def _patch_block_block(self, i, ph, r1, r2):
+        kn = float(contract.pair_kn(self.E_block, r1, r2, "pfc"))
+        if abs(ph.kn - kn) <= 1e-9 * kn or (not ph.cohesionBroken and ph.normalAdhesion > 0):
+            return 0
+        un = i.geom.penetrationDepth
+        ph.unp = un - (ph.kn / kn) * (un - ph.unp)
+        ph.kn = kn
+        ph.ks = self.ratio_block * kn
+        return 1
+
     def patch_all(self):
-        """Scan the interactions and patch the unpatched soil-block ones; return how many."""
+        """Scan the interactions and patch the unpatched ones; return how many."""
         own, rad = self.owner, self.radius
+        block_block = self.mode == "pfc"
         n = 0
         for i in O.interactions:
             if not i.isReal:
                 continue
             a, b = i.id1, i.id2
             oa, ob = own[a], own[b]
-            if oa < -1 or ob < -1 or (oa == SOIL) == (ob == SOIL):
+            if oa < -1 or ob < -1:
                 continue
-            ph = i.phys
-            r1, r2 = rad[a], rad[b]
-            kn = 2.0 * self.E * r1 * r2 / (r1 + r2)
-            if abs(ph.kn - kn) <= 1e-9 * kn:
-                continue
-            un = i.geom.penetrationDepth
-            ph.unp = un - (ph.kn / kn) * (un - ph.unp)
-            ph.kn = kn
-            ph.ks = self.ratio * kn
-            ph.kr = self.alpha_kr * ph.ks * r1 * r2
-            ph.ktw = 0.0
-            ph.maxRollPl = self.mu_r * r1 * r2 / (r1 + r2)
-            n += 1
+            soil_a, soil_b = oa == SOIL, ob == SOIL
+            if soil_a != soil_b:
+                n += self._patch_soil_block(i, i.phys, rad[a], rad[b])
+            elif block_block and not soil_a:
+                n += self._patch_block_block(i, i.phys, rad[a], rad[b])
         self.n_patched += n
         return n
 
@@ -425,17 +533,19 @@ def overlap_area(radius, d):
     return 2 * radius ** 2 * math.acos(d / (2 * radius)) - 0.5 * d * math.sqrt(4 * radius ** 2 - d * d)
 
 
-def check_divergence(limits):
+def check_divergence(limits, ke=None, extrema=None):
     """Return a reason string if the scene diverged, else ``None``.
 
     ``limits``: ``ke_max`` (J), ``lo``/``hi`` (3-vectors, m) bounding every ball centre.
+    ``ke`` (J) and ``extrema`` (``(lo, hi)`` of the ball bounding box) default to this
+    process's scene; an MPI run passes its all-rank values (``srm_mpi.check_divergence``).
     """
-    ke = utils.kineticEnergy()
+    ke = utils.kineticEnergy() if ke is None else ke
     if not math.isfinite(ke):
         return "kinetic energy is not finite (NaN/inf)"
     if ke > limits["ke_max"]:
         return "kinetic energy %.3g J exceeds %.3g J" % (ke, limits["ke_max"])
-    lo, hi = utils.aabbExtrema(0.0, True)
+    lo, hi = utils.aabbExtrema(0.0, True) if extrema is None else extrema
     for k in range(3):
         if not (math.isfinite(lo[k]) and math.isfinite(hi[k])):
             return "ball positions are not finite"
@@ -533,3 +643,71 @@ def load_checkpoint(run_dir):
         state = json.load(fh)
     O.load(os.path.join(run_dir, state["scene"]))
     return state
+
+
+# --------------------------------------------------------------------------- serial world (MPI hook)
+def mpi_world_size():
+    """Number of MPI processes this YADE was started in (1 without ``mpiexec``)."""
+    for key in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"):
+        if os.environ.get(key):
+            return int(os.environ[key])
+    return 1
+
+
+class SerialWorld:
+    """Whole-scene measurements and collectives of one process (``run_dst.py``'s ``WORLD``).
+
+    The YADE calls the serial script always made; ``srm_mpi.Parallel`` (copied into a run
+    directory only for ``--mpi`` runs) overrides each of them for ``yade.mpy`` subdomains.
+    """
+
+    active = False
+    rank = 0
+    size = 1
+    is_root = True
+
+    def comm_time(self):
+        return 0.0
+
+    def allsum(self, value):
+        return value
+
+    def bcast(self, value):
+        return value
+
+    def gather(self, items):
+        return list(items)
+
+    def owns(self, body_id):
+        return True
+
+    def force(self, body_id, axis):
+        """Total force on a boundary body along ``axis`` (N)."""
+        return O.forces.f(body_id)[axis]
+
+    def sum_forces(self, ids, direction):
+        return utils.sumForces(ids, direction)
+
+    def kn_sum(self, body_id):
+        """Sum of ``phys.kn`` over the real contacts of a boundary body."""
+        kn = 0.0
+        for i in O.interactions.withBody(body_id):
+            if i.isReal:
+                kn += i.phys.kn
+        return kn
+
+    def unbalanced_force(self):
+        return utils.unbalancedForce()
+
+    def kinetic_energy(self):
+        return utils.kineticEnergy()
+
+    def coordination(self):
+        return utils.avgNumInteractions()
+
+    def aabb_extrema(self):
+        return utils.aabbExtrema(0.0, True)
+
+    def abort(self, code):
+        sys.stdout.flush()
+        os._exit(code)

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-SPEC_VERSION = 2
+SPEC_VERSION = 3
 FORMAT_VERSION = 1  # sample.npz
 VARIANTS = ("fractured", "intact", "unbreakable", "soil")
 SOIL = -1
@@ -67,8 +67,18 @@ MATERIAL_KEYS = ("young", "poisson", "friction_angle", "density", "eta_roll", "a
                  "rolling", "damping", "pfc")
 BOND_KEYS = ("normal_cohesion", "shear_cohesion")
 WALL_KEYS = ("young", "poisson", "friction_angle", "density")
+# How far the bonds and contacts follow PFC's parallel bond and linear contact (docs/calibration.md):
+# friction_while_bonded (YADE's Fn tan(phi) term in an intact bond's shear strength; PFC: none),
+# moment_strength (parallel-bond moment stiffnesses kr = kn Rb^2/4, ktw = ks Rb^2/2 and the
+# moment terms of its failure criterion, checked by the bond tracker), moment_factor (PFC beta),
+# radius_multiplier (PFC lambda, Rb = lambda r_min), pair_stiffness ("pfc": kn = pi E* r_min^2 /
+# (R1 + R2) for every ball pair of unequal balls but soil-soil; "yade": YADE's 2 E R1 R2 / (R1 + R2))
+BOND_LAW_KEYS = ("friction_while_bonded", "moment_strength", "moment_factor", "radius_multiplier",
+                 "pair_stiffness")
+PAIR_STIFFNESS = ("pfc", "yade")
 MATERIALS = {"soil": MATERIAL_KEYS, "block": MATERIAL_KEYS + BOND_KEYS,
-             "soil_block": MATERIAL_KEYS, "clump": MATERIAL_KEYS, "wall": WALL_KEYS}
+             "soil_block": MATERIAL_KEYS, "clump": MATERIAL_KEYS, "wall": WALL_KEYS,
+             "bond_law": BOND_LAW_KEYS}
 
 DST_NUMERICS = (
     "timestep_safety", "damping", "gravity", "servo_gain", "servo_max_velocity",
@@ -84,7 +94,8 @@ DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interva
 # inertia (accelerations x densityScaling <= 1; their weight is unchanged)
 DENSITY_SCALING = ("enabled", "timestep_factor", "target_timestep_s", "update_interval_steps")
 UCS_NUMERICS = ("timestep_safety", "damping", "gravity", "rate", "max_strain",
-                "record_interval_steps", "crack_interval_steps", "post_peak_drop")
+                "record_interval_steps", "crack_interval_steps", "patch_interval_steps",
+                "post_peak_drop", "post_peak_hold_strain")
 
 # section -> keys (None: a free-form section, e.g. provenance); keys ending in "?" are optional
 DST_SPEC = {"spec_version": (), "test": (), "variant": (), "normal_stress_kpa": (),
@@ -264,6 +275,61 @@ def critical_timestep(radius, owner, materials: dict, variant: str) -> float:
             e = max(float(m["young"]), e_sb)
             out = min(out, float(np.min(rad[sel])) * math.sqrt(float(m["density"]) / e))
     return out
+
+
+def pair_kn(young: float, r1, r2, mode: str = "pfc"):
+    """Normal stiffness (N/m) of a contact between balls ``r1``, ``r2`` of YADE modulus ``young``.
+
+    ``"pfc"``: PFC's linear contact by the deformability method, kn = A E* / L with A = pi r_min^2,
+    L = R1 + R2 and E* = 2 young / pi, i.e. ``2 young r_min^2 / (R1 + R2)``; ``"yade"``:
+    ``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys``'s ``2 young R1 R2 / (R1 + R2)``. Both are
+    ``young r`` for equal balls.
+    """
+    r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
+    if mode == "pfc":
+        return 2.0 * young * np.minimum(r1, r2) ** 2 / (r1 + r2)
+    if mode == "yade":
+        return 2.0 * young * r1 * r2 / (r1 + r2)
+    raise SpecError("pair_stiffness %r: use one of %s" % (mode, ", ".join(PAIR_STIFFNESS)))
+
+
+def parallel_bond_stresses(fn, fs, mb, mt, rbar, beta: float = 1.0):
+    """Normal and shear stress of PFC's parallel bond (Pa), tension positive.
+
+    sigma = -Fn / A + beta |Mb| Rb / I,  tau = |Fs| / A + beta |Mt| Rb / J, with A = pi Rb^2,
+    I = pi Rb^4 / 4, J = pi Rb^4 / 2 (Potyondy & Cundall 2004; PFC 5 linear parallel bond).
+
+    Parameters
+    ----------
+    fn : array_like
+        Normal force (N), compression positive (YADE's ``normalForce . normal``).
+    fs, mb, mt : array_like
+        Magnitudes of the shear force (N), bending and twisting moments (N m).
+    rbar : array_like
+        Bond radius Rb = lambda min(R1, R2) (m).
+    beta : float
+        Moment-contribution factor (PFC default 1; 0 = no moment terms).
+    """
+    rb = np.asarray(rbar, float)
+    area = math.pi * rb * rb
+    sigma = -np.asarray(fn, float) / area + beta * np.asarray(mb, float) * 4.0 / (math.pi * rb ** 3)
+    tau = np.asarray(fs, float) / area + beta * np.asarray(mt, float) * 2.0 / (math.pi * rb ** 3)
+    return sigma, tau
+
+
+def parallel_bond_failures(fn, fs, mb, mt, rbar, tensile_limit_n, shear_limit_n,
+                           beta: float = 1.0):
+    """Which bonds fail PFC's parallel-bond criterion, and how.
+
+    ``tensile_limit_n`` and ``shear_limit_n`` are the bond strengths times the bond area (N; YADE's
+    ``normalAdhesion``, ``shearAdhesion``). Returns ``(tensile, shear)`` boolean arrays: tensile
+    where sigma A >= tensile limit, shear where tau A >= shear limit and not tensile.
+    """
+    sigma, tau = parallel_bond_stresses(fn, fs, mb, mt, rbar, beta)
+    area = math.pi * np.asarray(rbar, float) ** 2
+    tensile = sigma * area >= np.asarray(tensile_limit_n, float)
+    shear = ~tensile & (tau * area >= np.asarray(shear_limit_n, float))
+    return tensile, shear
 
 
 def peak_of(shear_disp_mm, shear_stress_kpa, target_mm=None) -> dict:

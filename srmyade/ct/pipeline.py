@@ -79,6 +79,34 @@ def _write_csv(path: Path, columns: list[str], rows: list[dict]) -> None:
             w.writerow({k: _fmt(r.get(k)) for k in columns})
 
 
+def _describe_block(row: dict, mesh, k: int, roundness: bool, warnings: list[str]) -> np.ndarray | None:
+    """Add the morphology descriptors of block ``k``'s mesh to ``row``; return its principal axes.
+
+    When roundness fails (e.g. no interior point for the inscribed sphere), the block is
+    described again without it, so that it keeps its volume, sizes and centroid; the failure
+    is recorded in ``warnings``. Returns None when the descriptors fail altogether.
+    """
+    from srmyade.morphology import describe_mesh, principal_axes
+
+    try:
+        row.update(describe_mesh(mesh, roundness=roundness))
+    except (SrmyadeError, ValueError) as exc:
+        if not roundness:
+            warnings.append(f"block {k}: descriptors failed ({exc})")
+            return None
+        warnings.append(f"block {k}: roundness failed ({exc}); described without it")
+        try:
+            row.update(describe_mesh(mesh, roundness=False))
+        except (SrmyadeError, ValueError) as exc2:
+            warnings.append(f"block {k}: descriptors failed ({exc2})")
+            return None
+    try:
+        return principal_axes(mesh)[1]
+    except (SrmyadeError, ValueError) as exc:
+        warnings.append(f"block {k}: principal axes failed ({exc})")
+        return None
+
+
 def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequence[float] | None = None,
                    threads: int | None = None) -> dict:
     """Segment a CT scan into blocks and fractures and write every CT output.
@@ -118,7 +146,7 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
     column, y the row and z the slice; the centre of voxel (i, j, k) (z, y, x
     indices) is at ``(k * sx, j * sy, i * sz)`` (the scikit-image convention).
     """
-    from srmyade.morphology import describe_mesh, fracture_orientation, principal_axes
+    from srmyade.morphology import fracture_orientation, principal_axes
 
     t_all = time.perf_counter()
     out = Path(out_dir)
@@ -188,12 +216,7 @@ def segment_to_dir(scan: Any, out_dir: str | Path, *, cfg, voxel_size_mm: Sequen
                                "threshold_local": blk["threshold_local"], "split_from": blk["split_from"],
                                "mesh_faces": minfo["faces"], "watertight": minfo["watertight"],
                                "mesh_file": f"blocks/{name}"}
-        try:
-            row.update(describe_mesh(mesh, roundness=cfg.roundness))
-            _c, block_axes, _e = principal_axes(mesh)
-        except (SrmyadeError, ValueError) as exc:
-            warnings.append(f"block {k}: descriptors failed ({exc})")
-            block_axes = None
+        block_axes = _describe_block(row, mesh, k, cfg.roundness, warnings)
         t_desc += time.perf_counter() - t0
         nf = int(voids.max()) if voids.size else 0
         row["n_fractures"] = nf

@@ -179,32 +179,21 @@ def _split_at_crease(filled: np.ndarray, sp: np.ndarray, depth_vox: float,
     own, but the union is not convex: its crease -- the surface voxels deepest
     inside the convex hull, deeper than ``depth_vox`` voxels (a convex block's
     surface is within about one voxel of its hull) -- rings the contact. The
-    body is cut by the best-fit plane of the crease (surface voxels at least
-    0.6 times the deepest) when that is planar and both sides hold at least
-    3 % of the volume. The deepest surface voxels sit below the line where the
-    two surfaces cross (on the flatter body's side), so the plane is then moved
-    to the wedge-shaped gap of the crease (:func:`_crease_gap_plane`), whose
-    centre is on that line. ``hull``: the object's :class:`_SurfaceHull`, if already built.
+    plane of the contact is found by :func:`_crease_plane`; the body is cut by
+    it when both sides hold at least 3 % of the volume. ``hull``: the object's
+    :class:`_SurfaceHull`, if already built.
     """
     one = filled.astype(np.int32)
     hull = hull if hull is not None else _SurfaceHull(filled, sp)
     if hull.hull is None:
         return one, 1
-    surf, eq = hull.points, hull.hull.equations
-    depth = -(surf @ eq[:, :3].T + eq[:, 3]).max(axis=1)
+    depth = -(hull.points @ hull.hull.equations[:, :3].T + hull.hull.equations[:, 3]).max(axis=1)
     if depth.max() < depth_vox * float(sp.max()):
         return one, 1
-    ring = surf[depth >= 0.6 * depth.max()]
-    if len(ring) < 12:
+    plane = _crease_plane(filled, sp, hull.points, depth)
+    if plane is None:
         return one, 1
-    c = ring.mean(axis=0)
-    w, v = np.linalg.eigh(np.cov((ring - c).T))
-    if w[0] > 0.25 * w[1]:
-        return one, 1
-    normal = v[:, 0]
-    refined = _crease_gap_plane(filled, sp, c, normal, 1.5 * float(np.sqrt(((ring - c) ** 2).sum(axis=1)).max()))
-    if refined is not None:
-        c, normal = refined
+    c, normal = plane
     idx = np.argwhere(filled)
     side = (idx * sp - c) @ normal > 0
     if min(side.mean(), 1 - side.mean()) < 0.03:
@@ -212,6 +201,80 @@ def _split_at_crease(filled: np.ndarray, sp: np.ndarray, depth_vox: float,
     out = np.zeros(filled.shape, np.int32)
     out[tuple(idx.T)] = np.where(side, 2, 1)
     return out, 2
+
+
+def _crease_plane(filled: np.ndarray, sp: np.ndarray, surf: np.ndarray, depth: np.ndarray, *,
+                  fractions: Sequence[float] = (0.6, 0.45, 0.3), iterations: int = 3,
+                  converged_deg: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """Plane of the contact of a pressed pair from its crease (centre, unit normal in mm), or None.
+
+    Parameters
+    ----------
+    filled : bool ndarray
+        The body.
+    sp : ndarray (3,)
+        Voxel size Z, Y, X in mm.
+    surf, depth : ndarray
+        Surface voxel centres (mm) and their depth inside the convex hull (mm).
+    fractions : floats
+        The crease ring is tried as the surface voxels at least this fraction of
+        the deepest one, in turn.
+    iterations : int
+        Gap-plane refinements per ring (:func:`_crease_gap_plane`).
+    converged_deg : float
+        A refinement that turns the plane by less than this is converged.
+
+    Returns
+    -------
+    (centre, normal) or None
+
+    Notes
+    -----
+    The deepest surface voxels sit below the line where the two surfaces cross
+    (on the flatter body's side), and on a boxy block pressed by a face they are
+    not even planar (corners of the face are deep too). Their best-fit plane is
+    only a start: it is moved to the wedge-shaped gap a closing fills in the
+    crease, whose centroid lies on the crossing line (the contact of the
+    phantom's ground truth), and that is repeated from the new plane until it
+    turns by less than ``converged_deg``. If no ring converges, the first ring's
+    plane is used when planar (``lambda_min < 0.25 lambda_mid``), refined once.
+    """
+    fallback = None
+    for k, frac in enumerate(fractions):
+        ring = surf[depth >= frac * depth.max()]
+        if len(ring) < 12:
+            continue
+        c = ring.mean(axis=0)
+        w, v = np.linalg.eigh(np.cov((ring - c).T))
+        normal = v[:, 0]
+        radius = 1.5 * float(np.sqrt(((ring - c) ** 2).sum(axis=1)).max())
+        if k == 0 and w[0] <= 0.25 * w[1]:
+            first = _crease_gap_plane(filled, sp, c, normal, radius)
+            fallback = first if first is not None else (c, normal)
+        plane = _iterate_gap_plane(filled, sp, c, normal, radius, iterations=iterations, converged_deg=converged_deg)
+        if plane is not None:
+            return plane
+    return fallback
+
+
+def _iterate_gap_plane(filled: np.ndarray, sp: np.ndarray, centre: np.ndarray, normal: np.ndarray,
+                       radius_mm: float, *, iterations: int = 3,
+                       converged_deg: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_crease_gap_plane` repeated from its own result until it turns by < ``converged_deg``.
+
+    Returns the converged plane (centre, unit normal oriented like ``normal``) or None
+    (no gap, not planar, or not converged in ``iterations``).
+    """
+    c, n = np.asarray(centre, float), np.asarray(normal, float)
+    for _ in range(iterations):
+        refined = _crease_gap_plane(filled, sp, c, n, radius_mm)
+        if refined is None:
+            return None
+        turn = float(np.degrees(np.arccos(min(1.0, abs(float(refined[1] @ n))))))
+        c, n = refined
+        if turn < converged_deg:
+            return c, n
+    return None
 
 
 def _crease_gap_plane(filled: np.ndarray, sp: np.ndarray, centre: np.ndarray, normal: np.ndarray,
@@ -360,8 +423,12 @@ def _cut_at_contact_planes(regions: np.ndarray, filled: np.ndarray, sp: np.ndarr
     return out
 
 
-def _cut_pair(out, regions, surface, box, i, j, sp) -> None:
-    """Re-assign the voxels of regions i, j near their contact rim by the rim plane (in place)."""
+def _cut_pair(out, regions, surface, box, i, j, sp, refine_gap: bool = True) -> None:
+    """Re-assign the voxels of regions i, j near their contact rim by the rim plane (in place).
+
+    With ``refine_gap``, the rim's plane is replaced by the converged plane of the gap a
+    closing fills in the crease (:func:`_iterate_gap_plane`), when there is one.
+    """
     from scipy import ndimage as ndi
 
     regions, surface = regions[box], surface[box]
@@ -377,10 +444,14 @@ def _cut_pair(out, regions, surface, box, i, j, sp) -> None:
     if w[0] > 0.25 * w[1]:  # not planar: keep the watershed boundary
         return
     normal = v[:, 0]
+    rho = 1.5 * np.sqrt(((pts - c) ** 2).sum(axis=1)).max()
+    if refine_gap:   # the watershed rim leans into the smaller body: move it to the crease's gap
+        refined = _iterate_gap_plane(ri | rj, sp, c, normal, rho)
+        if refined is not None:
+            c, normal = refined
     cj = np.argwhere(rj).mean(axis=0) * sp
     if np.dot(cj - c, normal) < 0:
         normal = -normal
-    rho = 1.5 * np.sqrt(((pts - c) ** 2).sum(axis=1)).max()
     idx = np.argwhere(ri | rj)
     x = idx * sp
     near = ((x - c) ** 2).sum(axis=1) <= rho * rho

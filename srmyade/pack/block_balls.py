@@ -487,7 +487,7 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
                 porosity: float = 0.35, fractures=None, seed=None, volume: float | None = None,
                 surface_tol: float | None = None, max_overlap: float = 0.01,
                 bond_gap_over_r: float = 0.05, relax_iter: int = 100,
-                densify_rounds: int = 10) -> BlockBalls:
+                densify_rounds: int = 10, void_rule: str = "touch") -> BlockBalls:
     """Fill a block with balls, mark its fracture voids and bond it.
 
     Parameters
@@ -518,6 +518,9 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
     densify_rounds : int
         Rounds of gap filling + growth + relaxation of the surface layer (they stop early once
         the target is reached; 10 instead of 6 gains ~0.005-0.012 on flat SH blocks at D/20).
+    void_rule : {"touch", "centre", "volume"}
+        Which balls a fracture cuboid removes (:func:`srmyade.pack.voids.balls_in_voids`; the
+        ``volume`` rule uses the cluster's solid fraction).
 
     Returns
     -------
@@ -553,7 +556,7 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
        below ``r_min`` is dropped.
     5. Rattlers (balls with no near contact) are grown or moved by their gap onto the nearest
        ball, so bonds are real contacts.
-    6. Balls meeting a void cuboid are marked ``in_void``; bonds (:func:`bond_pairs`) for the
+    6. Balls a void cuboid removes (``void_rule``) are marked ``in_void``; bonds (:func:`bond_pairs`) for the
        intact and the fractured ball sets. The balls of the three variants are the same; only
        ``in_void`` and the bonds differ.
     """
@@ -588,7 +591,9 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
                                                max_overlap, bond_gap_over_r)
     if len(pos) == 0:
         raise ValueError("no ball fits in the block; lower the ball radii (block_balls.rmax_over_D)")
-    in_void = balls_in_voids(pos, radius, frs) if frs else np.zeros(len(pos), bool)
+    sf = float(np.sum(4.0 / 3.0 * np.pi * radius ** 3) / V)
+    in_void = (balls_in_voids(pos, radius, frs, void_rule, min(sf, 1.0)) if frs
+               else np.zeros(len(pos), bool))
     bonds_intact = bond_pairs(pos, radius, gap_over_r=bond_gap_over_r)
     if frs:
         bonds = bond_pairs(pos, radius, gap_over_r=bond_gap_over_r, fractures=frs, active=~in_void)
@@ -609,5 +614,8 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
         "components_intact": int(nci),
         "components_fractured": int(len(np.unique(labf[~in_void]))) if n_act else 0,
         "n_bonds": len(bonds), "n_bonds_intact": len(bonds_intact),
+        "void_rule": void_rule,
+        "void_volume_ratio": (float(ball_vol[in_void].sum() / sum(8.0 * np.prod(f[1]) for f in frs))
+                              if frs else float("nan")),
     }
     return BlockBalls(pos, radius, in_void, bonds, bonds_intact, V, stats)

@@ -56,7 +56,7 @@ def _block_job(args) -> BlockBalls:
     return block_balls(shape.contains, -np.full(3, b), np.full(3, b), r_max=p["rmax"] * D,
                        r_min=p["rmin"] * p["rmax"] * D, porosity=p["porosity"], fractures=frs,
                        seed=ss, volume=vol, surface_tol=0.01 * D, max_overlap=p["max_overlap"],
-                       bond_gap_over_r=p["gap"])
+                       bond_gap_over_r=p["gap"], void_rule=p["void_rule"])
 
 
 def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None) -> BlockSet:
@@ -80,7 +80,8 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
     if K == 0:
         raise InputError("the generated set has no blocks; check generation.gradation")
     p = {"rmax": bb_cfg.rmax_over_D, "rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
-         "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r}
+         "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r,
+         "void_rule": bb_cfg.fracture_void_rule}
     template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
     seeds = _seedseq(seed).spawn(K)
     fr_of = [[] for _ in range(K)]
@@ -309,7 +310,9 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     Parameters
     ----------
     cfg : Config
-    generated : GeneratedSet
+    generated : GeneratedSet or None
+        Unused (may be None) when ``cfg.sample.kind == "soil"``: the box is filled with soil only
+        (:func:`srmyade.pack.soil_only.build_soil_sample`).
     out_dir : path
         Receives ``sample.npz``, ``sample.json``, ``sample.png``, ``porosity_curve.png``
         (and ``balance/`` with the YADE work directory when balancing). When the target
@@ -341,6 +344,10 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     Section 3.3 (block models), 4.1 (placement), 4.2 (soil, Eq. 20, Fig. 13b) of Zhang et al.
     (2021). See docs/pack.md for the method and its choices.
     """
+    if cfg.sample.kind == "soil":  # soil only (Section 4.3.1): no blocks, `generated` unused
+        from srmyade.pack.soil_only import build_soil_sample
+
+        return build_soil_sample(cfg, out_dir, seed=seed, balance=balance)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seed = cfg.seed if seed is None else int(seed)

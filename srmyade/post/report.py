@@ -229,7 +229,11 @@ def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, l
                     + (" — the paper's Table 3/4 PFC numbers mapped to YADE's contact laws, <b>not "
                        "calibrated</b> for them (Section 4.3 calibration: docs/yade.md): strengths are "
                        "comparable between variants, not with the paper's.</p>"
-                       if profiles == ["table3"] else "</p>"))
+                       if profiles == ["table3"] else
+                       " — block bonds calibrated on the 64 mm block crushing test, soil on the soil-only "
+                       "DST where the label names a soil file, Table 3 otherwise (docs/calibration.md).</p>"
+                       if all(p.startswith("calibrated") for p in profiles) else
+                       " — <b>runs with different materials profiles are mixed</b>.</p>"))
     doc = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">

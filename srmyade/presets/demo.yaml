@@ -14,6 +14,9 @@ generation:
 fractures:
   frequency_per_mm3: 2.0e-4
 block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6}
+# The block calibration (srmyade calibrate block) holds at r_max = D/20 only; the demo's D/10
+# blocks keep Table 3's numbers and say so in every output (docs/calibration.md).
+materials: {profile: table3}
 # Porosity = 1 - (ball volume of blocks + soil) / box volume after the overlap relaxation (docs/pack.md).
 # The paper's 0.38 is out of reach here: the box is only 15 soil-ball diameters wide (a wall layer
 # of low density all round) and the blocks, at their ball solid fraction (0.55-0.65), take 25 % of

@@ -87,6 +87,7 @@ block_balls:                # Section 3.3
   porosity: 0.35
   bond_gap_over_r: 0.05
   max_overlap_over_r: 0.01
+  fracture_void_rule: volume  # centres inside the cuboid grown to remove its volume (docs/calibration.md)
   jobs: 2
 
 soil:                       # Section 4.2, Eq. 20, Fig. 13b
@@ -96,6 +97,7 @@ soil:                       # Section 4.2, Eq. 20, Fig. 13b
   paper_threshold_pct: 75.0
 
 sample:                     # Section 4.1
+  kind: srm                  # srm: blocks + soil; soil: soil only, random dense packing (Sec. 4.3.1, docs/pack.md)
   vbp_pct: 40.0
   placement: random
   max_placement_tries: 2000
@@ -112,7 +114,17 @@ sample:                     # Section 4.1
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
 
 materials:                  # Tables 3 and 4
-  profile: table3           # the paper's numbers mapped to YADE terms, not calibrated (docs/yade.md)
+  profile: calibrated       # block from srmyade/presets/calibrated_block.yaml (calibrate block);
+                            # soil: Table 3 until a soil calibration is shipped; table3 = raw numbers
+  calibration_block: null   # profile calibrated: block_calibration.yaml (null = shipped)
+  calibration_soil: null    # profile calibrated: soil_calibration.yaml (null = shipped, if any)
+  calibration_overrides: [] # filled at load: calibrated keys this config sets itself
+  bond_law:                 # how far YADE's CohFrict bond follows PFC's parallel bond (docs/calibration.md)
+    friction_while_bonded: false  # PFC: an intact bond's shear strength has no Fn tan(phi) term
+    moment_strength: true         # parallel-bond moment stiffness and moment terms in the criterion
+    moment_factor: 1.0            # PFC beta
+    radius_multiplier: 1.0        # PFC lambda
+    pair_stiffness: pfc           # kn = pi E* r_min^2 / (R1 + R2) for unequal balls (PFC linear)
   soil: {density_kg_m3: 1850.0, damping: 0.2, young_mpa: 10.0, poisson: 0.5, friction: 0.5,
          rolling: 0.05, bond_tensile_mpa: 0.0, bond_shear_mpa: 0.0}
   block: {density_kg_m3: 2500.0, damping: 0.2, young_mpa: 110.0, poisson: 0.5, friction: 0.65,
@@ -141,6 +153,7 @@ dst:                        # Section 5.1
   vtk: false
   jobs: 1
   threads: 2
+  mpi_ranks: 0                     # one DST over N MPI worker ranks (docs/yade.md, MPI); 0 = serial
   timeout_s: null
   servo_interval_steps: 5          # top-plate servo every 5 steps
   servo_max_velocity_m_s: 1.0      # 0.2 m/s made consolidation ~3x longer (docs/yade.md)
@@ -165,6 +178,42 @@ post:                       # Sections 5.1-5.3 post-processing (docs/post.md)
   band_median_factor: 3.0   # band threshold = 3 x median |rotation|
   band_bin_mm: null         # null: median ball diameter of the section
   dpi: 150
+
+calibrate_soil:             # srmyade calibrate soil (Section 4.3.1, Fig. 15a; docs/calibration.md)
+  box_diameter_mm: 196.0    # 20 soil-ball diameters (the paper's 560 mm box is 57)
+  height_over_diameter: 0.714   # 400 / 560
+  seeds: [1]
+  friction_range: [0.1, 1.2]
+  rolling_range: [0.0, 0.3]
+  initial_step: [0.15, 0.05]    # first finite-difference steps (friction, rolling)
+  trust_radius: 0.5             # fraction of each range per step
+  max_evaluations: 8
+  cohesion_tol_kpa: 3.0         # the lab's c = 20.8 +- 3 kPa
+  friction_tol_deg: 1.5         # the lab's phi = 29.6 +- 1.5 deg
+  record_interval_mm: 0.2
+  quick_box_diameter_mm: 98.0   # --quick: 10 diameters
+  quick_normal_stresses_kpa: [100.0, 300.0, 500.0]
+  quick_max_evaluations: 5
+
+calibrate_block:            # srmyade calibrate block (Section 4.3.2, Fig. 15b-d; docs/calibration.md)
+  size_mm: 64.0             # the paper's crushed block
+  library: "builtin:vcctl"
+  entry: 0
+  variant: intact           # its point-load UCS is matched to the shale's UCS (paper.block_ucs_mpa)
+  seeds: [1, 2, 3]          # ball-model seeds averaged per evaluation
+  rmax_over_D: null         # null: block_balls.rmax_over_D (D/20)
+  rate_m_s: 0.05
+  max_strain: 0.3
+  point_load_k: 22.0        # UCS = k Is(50), ISRM 1985
+  point_load_k_band: [20.0, 25.0]
+  tolerance: 0.10           # accepted |UCS_eq / target - 1|
+  search_tolerance: 0.03    # the search stops within this
+  strength_range_mpa: [0.05, 200.0]
+  max_evaluations: 6
+  n_fractures: null         # fractured curve: Eq. 18 (round(V 1e-4 mm^-3))
+  rate_check: true          # the calibrated test again at half the rate
+  quick_rmax_over_D: 0.0625   # --quick: D/16, one seed
+  quick_max_evaluations: 3
 
 paper:                      # reference values for comparison only
   soil_dem_cohesion_kpa: 21.4

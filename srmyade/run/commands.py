@@ -24,6 +24,9 @@ def register(subparsers) -> None:
     d.add_argument("--config", default=None, metavar="CFG", help="config YAML or preset (default paper)")
     d.add_argument("--threads", type=int, default=None, metavar="N", help="yade -j (default cfg.dst.threads)")
     d.add_argument("--no-run", action="store_true", help="only export the run directory")
+    d.add_argument("--mpi", type=int, default=None, metavar="N",
+                   help="one DST on N MPI worker ranks: mpiexec -n N+1 yade (default "
+                        "cfg.dst.mpi_ranks; 0 = serial; needs python3-mpi4py openmpi-bin)")
     d.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue a killed run from its checkpoint")
     add_common(d)
@@ -50,7 +53,7 @@ def _dst(args: argparse.Namespace) -> int:
     from srmyade.run.dst import resume_dst, run_dst
 
     if args.resume:
-        summary = resume_dst(args.resume, threads=args.threads)
+        summary = resume_dst(args.resume, threads=args.threads, mpi=args.mpi)
         print(f"resumed {args.resume}: status {summary.get('status')}, "
               f"peak {summary.get('peak_shear_stress_kpa')} kPa")
         return 0
@@ -61,7 +64,7 @@ def _dst(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     run_dir, summary = run_dst(args.sample_dir, args.out, variant=args.variant,
                                normal_stress_kpa=args.normal_stress_kpa, cfg=cfg,
-                               threads=args.threads, run=not args.no_run)
+                               threads=args.threads, run=not args.no_run, mpi=args.mpi)
     print(f"run directory: {run_dir}")
     if summary:
         print(f"status {summary.get('status')}: peak {summary.get('peak_shear_stress_kpa')} kPa at "

@@ -13,15 +13,22 @@ __all__ = ["run_dst", "resume_dst", "run_ucs"]
 _log = get_logger("run")
 
 
-def _runner():
+def _runner(mpi: int | None = None):
+    """``run_yade``, or with ``mpi`` worker ranks the ``mpiexec`` launcher (run/mpi.py)."""
+    if mpi:
+        from srmyade.run.mpi import run_yade_mpi
+        return lambda run_dir, script, **kw: run_yade_mpi(run_dir, int(mpi), **kw)
     from srmyade.run.yade_runner import run_yade  # subprocess, log, progress, timeout
     return run_yade
 
 
 def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal_stress_kpa: float,
             cfg: Config, threads: int | None = None, run: bool = True,
-            show_progress: bool = True) -> tuple[Path, dict]:
+            show_progress: bool = True, mpi: int | None = None) -> tuple[Path, dict]:
     """Export a DST run directory and (unless ``run=False``) run it with YADE.
+
+    ``mpi`` (default ``cfg.dst.mpi_ranks``; 0 = serial) runs one DST on that many worker
+    ranks with YADE's MPI mode (``mpiexec -n mpi+1 yade -n -x run_dst.py``, docs/yade.md).
 
     Returns
     -------
@@ -43,14 +50,18 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
         print(format_paper_scale(threads), flush=True)
     if not run:
         return run_dir, {}
-    summary = _runner()(run_dir, "run_dst.py", threads=threads, timeout_s=cfg.dst.timeout_s,
-                        show_progress=show_progress)
+    mpi = cfg.dst.mpi_ranks if mpi is None else mpi
+    summary = _runner(mpi)(run_dir, "run_dst.py", threads=threads, timeout_s=cfg.dst.timeout_s,
+                           show_progress=show_progress)
     return run_dir, summary
 
 
 def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: float | None = None,
-               show_progress: bool = True) -> dict:
+               show_progress: bool = True, mpi: int | None = None) -> dict:
     """Continue a killed DST run from ``checkpoint.yade.gz`` + ``checkpoint.json``.
+
+    ``mpi`` worker ranks resume under MPI (only from the checkpoint written before the
+    first step: an MPI run writes no other; a serial mid-run checkpoint resumes serially).
 
     Raises
     ------
@@ -63,8 +74,8 @@ def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: fl
         raise InputError(f"{run_dir} has no checkpoint.json: the run never reached a checkpoint; "
                          "start it again with `srmyade run dst`")
     threads = threads or int(spec.get("threads", 2))
-    return _runner()(run_dir, "run_dst.py", threads=threads, timeout_s=timeout_s,
-                     show_progress=show_progress, args=["--resume"], log_name="yade_resume.log")
+    return _runner(mpi)(run_dir, "run_dst.py", threads=threads, timeout_s=timeout_s,
+                        show_progress=show_progress, args=["--resume"], log_name="yade_resume.log")
 
 
 def run_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, block: int | None = None,

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srmyade.config import Config
+from srmyade.config import Config, materials_profile_label
 from srmyade.errors import InputError
 from srmyade.provenance import provenance, write_json
 from srmyade.run.materials import yade_materials
@@ -25,7 +25,7 @@ __all__ = ["export_dst", "export_ucs", "shear_velocity_from_inertial", "find_sam
 
 SPEC_VERSION = contract.SPEC_VERSION
 SCRIPTS = {"dst": "run_dst.py", "ucs": "run_ucs.py"}
-_SHARED = ("srm_common.py", "srm_contract.py")  # copied beside every script
+_SHARED = ("srm_common.py", "srm_contract.py", "srm_mpi.py")  # copied beside every script
 
 
 def shear_velocity_from_inertial(inertial_number: float, *, height: float, diameter: float,
@@ -172,7 +172,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     spec = {
         "spec_version": SPEC_VERSION, "test": "dst", "variant": variant,
         "normal_stress_kpa": float(normal_stress_kpa), "normal_stress_pa": sigma,
-        "sample": "sample.npz", "materials_profile": cfg.materials.profile, "materials": mats,
+        "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials), "materials": mats,
         "box": {"ring_segments": dst.ring_segments},
         "numerics": {
             "timestep_safety": dst.timestep_safety, "damping": max(dampings),
@@ -249,12 +249,13 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     dst = cfg.dst
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
-        "sample": "sample.npz", "materials_profile": cfg.materials.profile,
+        "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials),
         "materials": yade_materials(cfg.materials),
         "numerics": {"timestep_safety": dst.timestep_safety, "damping": cfg.materials.block.damping,
                      "gravity": 0.0, "rate": rate_m_s, "max_strain": max_strain,
                      "record_interval_steps": 50, "crack_interval_steps": dst.crack_interval_steps,
-                     "post_peak_drop": 0.5},
+                     "patch_interval_steps": dst.patch_interval_steps, "post_peak_drop": 0.5,
+                     "post_peak_hold_strain": 0.005},
         "threads": threads or dst.threads,
         "provenance": provenance(cfg, sample=str(sample.resolve())),
     }

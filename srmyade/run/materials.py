@@ -14,8 +14,10 @@ clumps) and parallel bond (block balls). YADE 2023.02a's ``CohFrictMat`` /
   balls); YADE M_max = min(etaRoll_i R_i) Fn  ->  ``etaRoll = mu_r / 2``; rolling stiffness
   PFC kr = ks R_bar^2 (= ks r^2 / 4), YADE kr = alphaKr ks R1 R2  ->  ``alphaKr = 1 / 4``;
 * parallel bond: strength sigma_c, c over A_bar = pi (lambda r_min)^2; YADE's limits are
-  ``normalCohesion * r_min^2`` and ``shearCohesion * r_min^2 + Fn tan(phi)`` (no pi)  ->
-  ``normalCohesion = pi lambda^2 sigma_c``, ``shearCohesion = pi lambda^2 c`` (lambda = 1).
+  ``normalCohesion * r_min^2`` and ``shearCohesion * r_min^2 (+ Fn tan(phi) unless
+  cohesionDisablesFriction)`` (no pi)  ->  ``normalCohesion = pi lambda^2 sigma_c``,
+  ``shearCohesion = pi lambda^2 c``; the bond law (``materials.bond_law``, docs/calibration.md)
+  drops the friction term, adds the parallel bond's moment terms and PFC's kn of unequal balls.
 
 Units: input MPa / kg m^-3 / coefficients; output SI (Pa, radians).
 """
@@ -66,7 +68,8 @@ def bond_force_limits(normal_cohesion: float, shear_cohesion: float, r1: float, 
     return normal_cohesion * r * r, shear_cohesion * r * r + max(fn, 0.0) * math.tan(friction_angle)
 
 
-def yade_material(m: Material, *, bonded: bool = False) -> dict:
+def yade_material(m: Material, *, bonded: bool = False,
+                  lam: float = BOND_RADIUS_MULTIPLIER) -> dict:
     """One Table 3/4 material in YADE terms (SI): young, poisson (= ks/kn), friction_angle,
     density, eta_roll (= mu_r / 2), alpha_kr, rolling (mu_r), and bond cohesions when bonded."""
     out = {
@@ -83,13 +86,14 @@ def yade_material(m: Material, *, bonded: bool = False) -> dict:
                 "bond_shear_mpa": m.bond_shear_mpa},
     }
     if bonded:
-        out["normal_cohesion"] = cohesion_from_pfc(m.bond_tensile_mpa * 1e6)
-        out["shear_cohesion"] = cohesion_from_pfc(m.bond_shear_mpa * 1e6)
+        out["normal_cohesion"] = cohesion_from_pfc(m.bond_tensile_mpa * 1e6, lam)
+        out["shear_cohesion"] = cohesion_from_pfc(m.bond_shear_mpa * 1e6, lam)
     return out
 
 
 def yade_materials(mats: MaterialsConfig) -> dict:
-    """All materials of a run in YADE terms: ``soil``, ``block``, ``soil_block``, ``clump``, ``wall``.
+    """All materials of a run in YADE terms: ``soil``, ``block``, ``soil_block``, ``clump``, ``wall``,
+    and ``bond_law`` (``srm_contract.BOND_LAW_KEYS``: how far bonds and contacts follow PFC).
 
     Notes
     -----
@@ -99,11 +103,17 @@ def yade_materials(mats: MaterialsConfig) -> dict:
     none); clump-clump contacts use ``clump`` (Table 4, rolling 0.10). Walls are smooth
     ``FrictMat`` with ``young = wall_young_mpa`` (stiff; facet kn ~ 2 E_ball r).
     """
+    law = mats.bond_law
     return {
         "soil": yade_material(mats.soil),
-        "block": yade_material(mats.block, bonded=True),
+        "block": yade_material(mats.block, bonded=True, lam=law.radius_multiplier),
         "soil_block": yade_material(mats.soil_block),
         "clump": yade_material(mats.clump),
         "wall": {"young": mats.wall_young_mpa * 1e6, "poisson": 0.5,
                  "friction_angle": math.atan(mats.wall_friction), "density": 7800.0},
+        "bond_law": {"friction_while_bonded": bool(law.friction_while_bonded),
+                     "moment_strength": bool(law.moment_strength),
+                     "moment_factor": float(law.moment_factor),
+                     "radius_multiplier": float(law.radius_multiplier),
+                     "pair_stiffness": str(law.pair_stiffness)},
     }

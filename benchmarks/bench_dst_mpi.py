@@ -1,0 +1,86 @@
+"""Benchmark: one DST serial and over 1, 2, 3 MPI worker ranks (issue 19, docs/benchmarks.md).
+
+    .venv/bin/python benchmarks/bench_dst_mpi.py [--ranks 0 1 2 3] [--out DIR]
+
+The sample and configuration are the ones of tests/test_dst_mpi.py (two bonded, fractured
+blocks in soil, demo numerics without density scaling, 100 kPa). Per run: wall time,
+shear particle-steps/s, the communication share (time in mpy's state/force exchange and
+collider sync plus our reductions, mean over the workers, over the run's wall time: on an
+oversubscribed machine this includes waiting for a descheduled rank), peak and cracks.
+
+The projection for the paper sample is a model, printed with its inputs: slabs along x, a
+worker's compute time = its n/N balls x the serial cost per ball-step measured here, plus a fixed
+mpy cost per step (``--sync-s``) and the exchange of the balls within two diameters of its two
+slab faces (``--exchange-s`` per ball). The communication share measured here on 2 shared cores
+is mostly waiting for descheduled ranks, so it is not used for the projection.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_dst_mpi import _cfg  # the test's configuration (one source)
+
+from srmyade.run import run_dst
+from srmyade.run.synthetic import make_test_sample
+
+PAPER = {"balls": 150000, "diameter_m": 0.56, "height_m": 0.4, "ball_d_m": 0.0098}
+
+
+def face_balls(box: dict, packing: float = 0.6) -> int:
+    """Balls within one diameter either side of a slab face through the box axis."""
+    area = box["diameter_m"] * box["height_m"]
+    v_ball = math.pi * box["ball_d_m"] ** 3 / 6
+    return int(packing * area * 2 * box["ball_d_m"] / v_ball)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ranks", type=int, nargs="+", default=[0, 1, 2, 3])
+    ap.add_argument("--out", default="/tmp/srmyade_bench/dst_mpi")
+    ap.add_argument("--sync-s", type=float, default=1.5e-3,
+                    help="fixed mpy cost per step on real cores (4 PyRunners ~0.25 ms + barriers)")
+    ap.add_argument("--exchange-s", type=float, default=1e-6,
+                    help="state exchange per boundary ball and step (C++ buffers)")
+    a = ap.parse_args()
+    base = Path(a.out)
+    sample = base / "sample"
+    if not (sample / "sample.npz").exists():
+        make_test_sample(sample, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025),
+                         blocks=[((-0.012, 0.0, 0.02), 0.009), ((0.012, 0.0, 0.02), 0.009)],
+                         block_ball_radius=0.002, fracture=True, seed=3)
+    rows = []
+    for n in a.ranks:
+        t0 = time.time()
+        _, s = run_dst(sample, base / f"ranks_{n}", variant="fractured", normal_stress_kpa=100.0,
+                       cfg=_cfg(), threads=1, show_progress=False, mpi=n)
+        m = s.get("mpi") or {}
+        rows.append({"workers": n, "processes": n + 1 if n else 1, "wall_s": round(time.time() - t0, 1),
+                     "yade_wall_s": s["wall_time_s"], "steps": s["steps"],
+                     "particle_steps_per_s": round(s["particle_steps_per_s"] or 0),
+                     "comm_share": round(m["comm_share"], 3) if m.get("comm_share") is not None else 0.0,
+                     "peak_kpa": round(s["peak_shear_stress_kpa"], 2),
+                     "cracks": s["cracks_tensile"] + s["cracks_shear"],
+                     "balls_per_rank": m.get("balls_per_rank"), "n_balls": s["n_balls"]})
+        print(json.dumps(rows[-1]), flush=True)
+    # projection for the paper sample (model): per step = compute / N + fixed sync + exchange
+    serial = next((r for r in rows if r["workers"] == 0), None)
+    if serial:
+        cost = serial["yade_wall_s"] / (serial["n_balls"] * serial["steps"])  # s per ball-step
+        face = face_balls(PAPER)
+        print("projection (model, not measured): %.3g s per ball-step (serial here), %d balls per slab "
+              "face, sync %.3g s/step, exchange %.3g s per face-ball-step" % (cost, face, a.sync_s, a.exchange_s))
+        for n in (1, 4, 8, 16, 32, 64, 128):
+            t = PAPER["balls"] * cost / n + a.sync_s + a.exchange_s * 2 * face * (1 if n > 1 else 0)
+            print(json.dumps({"paper_workers": n, "s_per_step": round(t, 4),
+                              "speedup": round(PAPER["balls"] * cost / t, 1)}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

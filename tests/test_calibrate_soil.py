@@ -1,0 +1,192 @@
+"""Soil calibration (issue 16): the tuner on synthetic responses, resume, outputs, CLI."""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from srmyade.calibrate import soil as cal
+from srmyade.calibrate.soil import EVAL_COLUMNS, calibrate_soil, read_evaluations, tune
+from srmyade.config import load_config
+
+BOUNDS = ((0.1, 1.2), (0.0, 0.3))
+TARGET, TOL = (20.8, 29.6), (3.0, 1.5)
+
+
+def linear(x):
+    f, r = x
+    return 5 + 60 * r + 5 * f, 18 + 20 * f + 15 * r
+
+
+def nonlinear(x):
+    f, r = x
+    return 4 + 90 * r ** 1.2 + 3 * math.sqrt(f), math.degrees(math.atan(0.25 + 0.45 * f ** 0.8 + 0.6 * r))
+
+
+def _tune(fun, **kw):
+    args = {"target": TARGET, "tol": TOL, "start": (0.5, 0.05), "step": (0.15, 0.05),
+            "bounds": BOUNDS, "max_evaluations": 8}
+    args.update(kw)
+    return tune(fun, **args)
+
+
+def test_tuner_linear_response_exact_after_three_points():
+    res = _tune(linear)
+    # the optimum of the linear response: 5 f + 60 r = 15.8, 20 f + 15 r = 11.6
+    r_opt = (15.8 - 5 * 11.6 / 20) / (60 - 5 * 15 / 20)
+    f_opt = (11.6 - 15 * r_opt) / 20
+    assert res["converged"] and res["reason"] == "converged"
+    assert res["evaluations"] == 4
+    assert [h["kind"] for h in res["history"]] == ["start", "fd", "fd", "newton"]
+    assert res["best"]["x"] == pytest.approx([f_opt, r_opt], abs=1e-9)
+    assert res["best"]["y"] == pytest.approx(list(TARGET), abs=1e-8)
+
+
+def test_tuner_nonlinear_response_within_tolerance():
+    res = _tune(nonlinear)
+    assert res["converged"]
+    assert res["evaluations"] <= 6
+    c, phi = nonlinear(res["best"]["x"])
+    assert abs(c - TARGET[0]) <= TOL[0] and abs(phi - TARGET[1]) <= TOL[1]
+    xs = np.array([h["x"] for h in res["history"]])
+    assert np.all(xs >= [b[0] for b in BOUNDS]) and np.all(xs <= [b[1] for b in BOUNDS])
+
+
+def test_tuner_unreachable_target_reports_closest_and_range():
+    def weak(x):  # cohesion at most 8 kPa in the rolling range: 20.8 is out of reach
+        return 5 + 10 * x[1], 18 + 20 * x[0]
+
+    res = _tune(weak, max_evaluations=10)
+    assert not res["converged"] and res["reason"] == "unreachable"
+    assert res["evaluations"] < 10
+    # closest: rolling at its upper bound, friction where phi = 29.6
+    assert res["best"]["x"] == pytest.approx([0.58, 0.3], abs=1e-6)
+    assert res["best"]["y"] == pytest.approx([8.0, 29.6], abs=1e-6)
+    assert res["range_tried"][1][1] == pytest.approx(0.3)
+    assert res["range_tried"][0][0] <= 0.5 <= res["range_tried"][0][1]
+    assert res["bounds"] == [[0.1, 1.2], [0.0, 0.3]]
+
+
+def test_tuner_bad_bounds():
+    from srmyade.errors import InputError
+
+    with pytest.raises(InputError, match="each range needs low < high"):
+        _tune(linear, bounds=((0.5, 0.5), (0.0, 0.3)))
+
+
+class FakeDST:
+    """A synthetic soil DST: peak = c + sigma tan(phi) of :func:`linear` at the cfg's soil."""
+
+    def __init__(self, fun=linear):
+        self.calls, self.fun = [], fun
+
+    def __call__(self, sample_dir, run_dir, cfg, sigma):
+        self.calls.append((cfg.materials.soil.friction, cfg.materials.soil.rolling, sigma))
+        c, phi = self.fun((cfg.materials.soil.friction, cfg.materials.soil.rolling))
+        return {"status": "ok", "peak_shear_stress_kpa": c + sigma * math.tan(math.radians(phi)),
+                "shear_disp_at_peak_mm": 5.0 + sigma / 100, "peak_at_end": sigma >= 500}
+
+
+def _cfg(**cal_over):
+    over = {"quick_max_evaluations": 5, "quick_box_diameter_mm": 60.0}
+    over.update(cal_over)
+    return load_config("paper", overrides={"calibrate_soil": over,
+                                           "soil": {"radius_mm": [2.4, 2.5]}})
+
+
+def test_calibrate_soil_outputs(tmp_path):
+    fake = FakeDST()
+    s = calibrate_soil(_cfg(), tmp_path, quick=True, runner=fake)
+    assert s["converged"] and s["reason"] == "converged"
+    assert len(fake.calls) == 4 * 3  # 4 evaluations x 3 quick stresses
+    with (tmp_path / "evaluations.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0].keys()) == EVAL_COLUMNS
+    assert len(rows) == 12 and {float(r["normal_stress_kpa"]) for r in rows} == {100, 300, 500}
+    doc = yaml.safe_load((tmp_path / "soil_calibration.yaml").read_text())
+    assert set(doc["soil"]) == {"density_kg_m3", "damping", "young_mpa", "poisson", "friction",
+                                "rolling", "bond_tensile_mpa", "bond_shear_mpa"}
+    assert doc["soil"]["young_mpa"] == 10.0 and doc["soil"]["bond_shear_mpa"] == 0.0
+    c = doc["calibration"]
+    assert c["test"] == "soil_dst" and c["evaluations"] == 4 and c["box_diameter_mm"] == 60.0
+    assert c["achieved"]["cohesion_kpa"] == pytest.approx(20.8, abs=1e-3)
+    assert c["achieved"]["friction_deg"] == pytest.approx(29.6, abs=1e-3)
+    assert c["target"] == {"cohesion_kpa": 20.8, "friction_deg": 29.6, "cohesion_tol_kpa": 3.0,
+                           "friction_tol_deg": 1.5}
+    summ = json.loads((tmp_path / "summary.json").read_text())
+    assert {"versions", "config", "config_hash", "target", "achieved", "box",
+            "wall_time_s"} <= set(summ)
+    assert summ["achieved"]["n_peak_at_end"] == 1  # the 500 kPa test "still rising"
+    assert summ["box"]["diameter_mm"] == 60.0
+    assert (tmp_path / "calibration.png").stat().st_size > 10_000
+    # the soil-only sample was built once and reused
+    assert [p.name for p in (tmp_path / "samples").iterdir()] == ["d60mm_s1"]
+
+
+def test_resume_skips_finished_evaluations(tmp_path):
+    first = FakeDST()
+    s1 = calibrate_soil(_cfg(), tmp_path, quick=True, runner=first)
+    path = tmp_path / "evaluations.csv"
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:-4]) + "\n")  # "killed": the last 4 DSTs never finished
+    again = FakeDST()
+    s2 = calibrate_soil(_cfg(), tmp_path, quick=True, runner=again)
+    assert len(again.calls) == 4  # only the missing ones ran
+    assert again.calls == first.calls[-4:]
+    assert s2["achieved"]["friction"] == s1["achieved"]["friction"]
+    assert s2["achieved"]["rolling"] == s1["achieved"]["rolling"]
+    assert len(read_evaluations(path)) == 12
+    third = FakeDST()
+    calibrate_soil(_cfg(), tmp_path, quick=True, runner=third)
+    assert third.calls == []
+
+
+def test_unreachable_target_cli_message(tmp_path, monkeypatch, capsys):
+    from srmyade.calibrate.soil_commands import register_soil
+
+    monkeypatch.setattr(cal, "run_soil_dst", FakeDST(lambda x: (5 + 10 * x[1], 18 + 20 * x[0])))
+    cfg_file = tmp_path / "cfg.yaml"
+    cfg_file.write_text(yaml.safe_dump({"soil": {"radius_mm": [2.4, 2.5]},
+                                        "calibrate_soil": {"quick_box_diameter_mm": 60.0,
+                                                           "quick_max_evaluations": 8}}))
+    p = argparse.ArgumentParser()
+    register_soil(p.add_subparsers())
+    a = p.parse_args(["soil", "--config", str(cfg_file), "--out", str(tmp_path / "o"), "--quick"])
+    assert a.func(a) == 1
+    err = capsys.readouterr().err
+    assert "target is out of reach" in err and "tried friction [" in err and "rolling [" in err
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["reason"] == "unreachable" and s["range_tried"]["rolling"][1] == pytest.approx(0.3)
+
+
+def test_calibration_plan_needs_three_stresses():
+    from srmyade.errors import InputError
+
+    cfg = load_config("paper", overrides={"calibrate_soil": {"quick_normal_stresses_kpa": [100.0, 200.0]}})
+    with pytest.raises(InputError, match=">= 3 different normal stresses"):
+        cal.calibration_plan(cfg, quick=True)
+
+
+@pytest.mark.yade
+def test_soil_dst_on_a_soil_only_sample(tmp_path):
+    """One short YADE DST on a soil-only sample; a finished run directory is not re-run."""
+    import time
+
+    cfg = load_config("paper", overrides={"dst": {"shear_strain": 0.04}})
+    plan = cal.calibration_plan(cfg, quick=True)
+    sdir = cal.soil_sample(cfg, tmp_path / "samples", diameter_mm=98.0, height_mm=70.0, seed=1)
+    rcfg = cal._box_cfg(cfg, 98.0, 70.0, 0.5, 0.05)
+    s = cal.run_soil_dst(sdir, tmp_path / "run", rcfg, 500.0)
+    assert s["status"] == "ok"
+    assert 0.2 < s["peak_shear_stress_kpa"] / 500.0 < 1.2
+    assert plan["box_diameter_mm"] == 98.0
+    assert s["peak_at_end"] == (s["shear_disp_at_peak_mm"] >= 0.95 * 0.04 * 98.0)
+    t0 = time.time()
+    again = cal.run_soil_dst(sdir, tmp_path / "run", rcfg, 500.0)  # read back, not re-run
+    assert time.time() - t0 < 5 and "returncode" not in again
+    assert again["peak_shear_stress_kpa"] == s["peak_shear_stress_kpa"]
