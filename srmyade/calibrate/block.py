@@ -285,7 +285,7 @@ def calibrate_block(cfg: Config, out_dir: str | Path, *, mesh: str | Path | None
                       "half_rate_peak_kn": p2, "change_pct": 100.0 * (p1 - p2) / p2}
     w, h = float(seed_rows[0]["width_mm"]), float(seed_rows[0]["height_mm"])
     band = {f"k{kk:g}": float(np.mean(ucs_seeds)) * kk / cb.point_load_k for kk in cb.point_load_k_band}
-    bond = dataclasses.replace(with_bond_strength(cfg, res.x).materials.block)
+    bond = with_bond_strength(cfg, res.x).materials.block
     summary = {
         "target_ucs_mpa": target, "target_spread_mpa": spread, "achieved_ucs_mpa": float(np.mean(ucs_seeds)),
         "relative_error": float(err), "within_tolerance": bool(abs(err) <= cb.tolerance),

@@ -591,7 +591,8 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
                                                max_overlap, bond_gap_over_r)
     if len(pos) == 0:
         raise ValueError("no ball fits in the block; lower the ball radii (block_balls.rmax_over_D)")
-    sf = float(np.sum(4.0 / 3.0 * np.pi * radius ** 3) / V)
+    ball_vol = 4.0 / 3.0 * np.pi * radius ** 3
+    sf = float(np.sum(ball_vol) / V)
     in_void = (balls_in_voids(pos, radius, frs, void_rule, min(sf, 1.0)) if frs
                else np.zeros(len(pos), bool))
     bonds_intact = bond_pairs(pos, radius, gap_over_r=bond_gap_over_r)
@@ -599,7 +600,6 @@ def block_balls(shape_contains, bounds_min, bounds_max, *, r_max: float, r_min: 
         bonds = bond_pairs(pos, radius, gap_over_r=bond_gap_over_r, fractures=frs, active=~in_void)
     else:
         bonds = bonds_intact.copy()
-    ball_vol = 4.0 / 3.0 * np.pi * radius ** 3
     n_act = int(np.count_nonzero(~in_void))
     nci, _ = bond_components(len(pos), bonds_intact)
     ncf, labf = bond_components(len(pos), bonds)
