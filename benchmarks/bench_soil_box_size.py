@@ -63,7 +63,8 @@ def main() -> None:
         D = round(n_d * d_ball, 1)
         for seed in a.seeds:
             plan = {"box_diameter_mm": D, "height_mm": round(D * cfg.calibrate_soil.height_over_diameter, 3),
-                    "normal_stresses_kpa": stresses, "seeds": [seed]}
+                    "normal_stresses_kpa": stresses, "seeds": [seed],
+                    "workers": cfg.calibrate_soil.workers}
             if a.cached_only and not _cached(w, fr, ro, D, seed, stresses):
                 print(f"skipped (not cached): {n_d:g} diameters, seed {seed}")
                 continue

@@ -234,6 +234,12 @@ class SoilConfig:
     overlap_thresholds_pct: list[float] = f([10, 20, 30, 40, 50, 60, 70, 75, 80, 90],
                                             doc="O_i thresholds scanned (Fig. 13b)")
     paper_threshold_pct: float = f(75.0, lo=0, hi=100, doc="threshold the paper found (75 %)")
+    protocol: str = f("compacted", choices=("relaxed", "paper", "compacted"),
+                      doc="relaxed: Eq. 20 deletion at the threshold whose set relaxes overlap-free "
+                          "(porosity >= what fits); paper: the paper's steps literally (Eq. 20 "
+                          "deletion to the target on ball volumes, overlaps left, YADE balancing; "
+                          "locked-in stress reported); compacted: frictionless soil grown in YADE to "
+                          "full size under sample.compaction_stress_kpa, overlap-free (docs/pack.md)")
 
 
 @dataclass
@@ -258,6 +264,16 @@ class SampleConfig:
     max_overlap: float = f(0.02, lo=0, hi=1, lo_open=True,
                            doc="largest ball overlap left after balancing (x smaller radius)")
     relax_max_iter: int = f(20000, lo=1, doc="step limit of one geometric overlap relaxation")
+    compaction_stress_kpa: float = f(5.0, lo=0, lo_open=True,
+                                     doc="compacted: soil growth waits while the packing's mean "
+                                         "stress is above this (a low confining stress)")
+    compaction_start_scale: float = f(0.85, lo=0.3, hi=1, lo_open=True,
+                                      doc="compacted: soil radii start at this x their size (the "
+                                          "geometric relaxation makes that start overlap-free)")
+    compaction_growth_rate: float = f(0.002, lo=0, hi=0.1, lo_open=True,
+                                      doc="compacted: relative radius growth per balance_check_every steps")
+    compaction_patience: int = f(30, lo=1, doc="compacted: checks without growth = jammed")
+    compaction_max_iter: int = f(200000, lo=1, doc="compacted: step limit of the growth")
 
 
 @dataclass
@@ -413,6 +429,7 @@ class CalibrateSoilConfig:
                                      doc="--quick: box diameter (98 mm = 10 soil-ball diameters)")
     quick_normal_stresses_kpa: list[float] = f([100.0, 300.0, 500.0], doc="--quick: normal stresses")
     quick_max_evaluations: int = f(5, lo=1, doc="--quick: parameter sets evaluated at most")
+    workers: int = f(2, lo=1, doc="DSTs run at once (each yade -j1); 2 on this 2-core machine")
 
 
 @dataclass

@@ -261,30 +261,35 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
 
         ct_hash, _ = ledger.stage("ct", {"ct": cfg.ct, "scan": src_hash, "seed": seed},
                                   [ct_dir / "blocks.csv", ct_dir / "ct_summary.json"], do_ct)
-    # ---------------------------------------------------------------- library
-    lib_dir = out / "library"
-    lib_src = _library_source(cfg, ct_dir)
-    lib_inputs = {"sh": cfg.sh, "ct": ct_hash if "ct" in lib_src else None,
-                  "file": file_hash(p) if (p := Path(lib_src)).exists() else lib_src}
+    # ---------------------------------------------------------------- library, generate
+    # a soil-only box (sample.kind soil, docs/pack.md §6) has no blocks: both stages are skipped
+    gen_hash, generated = None, None
+    if cfg.sample.kind == "soil":
+        echo("[library] [generate] skipped: sample.kind soil (no blocks)")
+    else:
+        lib_dir = out / "library"
+        lib_src = _library_source(cfg, ct_dir)
+        lib_inputs = {"sh": cfg.sh, "ct": ct_hash if "ct" in lib_src else None,
+                      "file": file_hash(p) if (p := Path(lib_src)).exists() else lib_src}
 
-    def do_library():
-        echo(f"[library] {lib_src} at degree {cfg.sh.degree}")
-        return _build_library(cfg, ct_dir, lib_dir)
+        def do_library():
+            echo(f"[library] {lib_src} at degree {cfg.sh.degree}")
+            return _build_library(cfg, ct_dir, lib_dir)
 
-    lib_hash, library = ledger.stage("library", lib_inputs, [lib_dir / "library.npz"], do_library)
-    # ---------------------------------------------------------------- generate
-    gen_dir = out / "generate"
-    gen_inputs = {k: getattr(cfg, k) for k in ("generation", "bounds", "fractures", "box", "morphology")}
-    gen_inputs.update(degree=cfg.sh.degree, seed=seed, library=lib_hash)
+        lib_hash, library = ledger.stage("library", lib_inputs, [lib_dir / "library.npz"], do_library)
+        # ---------------------------------------------------------------- generate
+        gen_dir = out / "generate"
+        gen_inputs = {k: getattr(cfg, k) for k in ("generation", "bounds", "fractures", "box", "morphology")}
+        gen_inputs.update(degree=cfg.sh.degree, seed=seed, library=lib_hash)
 
-    def do_generate():
-        from srmyade import generate, sh
+        def do_generate():
+            from srmyade import generate, sh
 
-        lib = library if library is not None else sh.load_library(lib_dir / "library.npz")
-        echo(f"[generate] blocks and fractures for {len(cfg.generation.gradation)} size classes")
-        return generate.generate(cfg, lib, gen_dir, seed=seed)
+            lib = library if library is not None else sh.load_library(lib_dir / "library.npz")
+            echo(f"[generate] blocks and fractures for {len(cfg.generation.gradation)} size classes")
+            return generate.generate(cfg, lib, gen_dir, seed=seed)
 
-    gen_hash, generated = ledger.stage("generate", gen_inputs, [gen_dir / "generated.npz"], do_generate)
+        gen_hash, generated = ledger.stage("generate", gen_inputs, [gen_dir / "generated.npz"], do_generate)
     # ---------------------------------------------------------------- sample
     smp_dir = out / "sample"
     smp_inputs = {k: getattr(cfg, k) for k in ("block_balls", "soil", "sample", "box", "materials")}
@@ -293,7 +298,7 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
     def do_sample():
         from srmyade import generate, pack
 
-        if cfg.sample.kind == "soil":  # a soil-only box: the generated blocks are not used
+        if cfg.sample.kind == "soil":  # a soil-only box: no generated blocks
             gen = None
         else:
             gen = generated if generated is not None else generate.load_generated(gen_dir / "generated.npz")

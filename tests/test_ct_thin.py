@@ -268,6 +268,60 @@ def test_crease_plane_iteration_needed_for_boxy_face():
     assert min(side.sum(), (~side).sum()) * 0.125 == pytest.approx(v_small, rel=0.03)
 
 
+@functools.lru_cache(maxsize=1)
+def _scanned_boxy_face_pair():
+    """Phantom seed 100's 12 mm boxy block (p = 4.7) pressed 8 % into a 21 mm boxy one (p = 4.4), scanned.
+
+    Rendered as make_phantom does (0.6 x 0.45 x 0.45 mm voxels, partial volumes, 0.6-voxel PSF,
+    noise 60, in foam), with its truth: each block's partial-volume sum, the overlap split by the
+    best-fit plane of the rim where the two surfaces cross. Returns the scan, the spacing and
+    (centre, truth volume mm^3) of the small and the big block.
+    """
+    from srmyade.ct import phantom as ph
+
+    sp = np.array([0.6, 0.45, 0.45])
+    big = {"semi_axes_mm": np.array([11.59, 10.59, 7.77]), "exponent": 4.39,
+           "rotation": _orthonormal([[-0.1115, -0.076, -0.9909], [0.3824, 0.917, -0.1133],
+                                     [0.9173, -0.3915, -0.0732]]), "center_mm": np.array([13.0, 16.0, 24.0])}
+    small = {"semi_axes_mm": np.array([6.84, 6.04, 3.68]), "exponent": 4.74,
+             "rotation": _orthonormal([[-0.9462, 0.0331, -0.322], [-0.1717, -0.8945, 0.4128],
+                                       [-0.2744, 0.4459, 0.852]])}
+    d = np.array([0.1078, -0.1197, -0.9869]) / np.linalg.norm([0.1078, -0.1197, -0.9869])
+    small["center_mm"] = big["center_mm"] + 0.92 * (ph._radius_along(big, d) + ph._radius_along(small, -d)) * d
+    shape = (45, 72, 90)
+    g = _grid(shape, sp)
+    h = float(np.cbrt(np.prod(sp)))
+    occ = {k: np.clip(0.5 - ph._radial_distance(g, b)[0] / h, 0.0, 1.0) for k, b in (("big", big), ("small", small))}
+    img = np.full(shape, 520.0, np.float32)
+    for k in ("big", "small"):
+        img = img * (1 - occ[k]) + 2600.0 * occ[k]
+    img = ndi.gaussian_filter(img, 0.6) + np.random.default_rng(3).normal(0, 60, shape).astype(np.float32)
+    p0, n = ph._contact_plane(small, big, np.random.default_rng(0))     # normal from small to big
+    v_small = float(np.where((occ["big"] > 0) & ((g - p0) @ n > 0), 0.0, occ["small"]).sum() * np.prod(sp))
+    v_big = float(np.maximum(occ["big"], occ["small"]).sum() * np.prod(sp)) - v_small
+    vol = np.clip(np.rint(img), 0, 65535).astype(np.uint16)
+    return vol, sp, (small["center_mm"], v_small), (big["center_mm"], v_big)
+
+
+def _orthonormal(m) -> np.ndarray:
+    q, r = np.linalg.qr(np.array(m, float))
+    return q * np.sign(np.diag(r))
+
+
+def test_boxy_face_pair_scanned_is_split_within_3pct():
+    # the gap plane of this pair sits on the steep small block's side (its crease's wedge leans
+    # out of the contact plane): -3.6 % in voxels; moved onto the crossing of the two surfaces
+    # fitted beside the crease, the small block is within 3 % (docs/ct.md, Pressed pairs)
+    vol, sp, small, big = _scanned_boxy_face_pair()
+    seg = segment_blocks(vol, sp, remove_container=False)
+    assert len(seg.blocks) == 2 and seg.stats["splits"][0]["method"] == "crease"
+    for centre, v_true in (small, big):
+        k = int(seg.labels[tuple(np.rint(centre / sp).astype(int))])
+        assert k > 0
+        v = seg.blocks[k - 1]["n_voxels_filled"] * float(np.prod(sp))
+        assert v == pytest.approx(v_true, rel=0.03)
+
+
 def _pair_truth(gap_vox: float, t_vox: float = 2.0) -> dict:
     """Truth dict (as make_phantom's) of one block holding a parallel pair of plate fractures."""
     normal = np.array([0.0, 0.0, 1.0])

@@ -62,3 +62,26 @@ def test_pipeline_end_to_end_and_skipping(tmp_path):
     assert all(st3[k]["status"] == "run" for k in [*runs, "report"])
     ts = pd.read_csv(out / runs[0] / "timeseries.csv")
     assert ts["shear_disp_mm"].diff().dropna().median() == pytest.approx(0.4, rel=0.1)
+
+
+def test_soil_only_pipeline_skips_library_and_generate(tmp_path, monkeypatch):
+    """sample.kind soil: no blocks, so neither the SH library nor the block generation runs;
+    the sample stage builds the soil-only box (the DST batch is stubbed: its runs are not the
+    point here)."""
+    import srmyade.pipeline as pl
+
+    ran = []
+    monkeypatch.setattr(pl, "run_dst_batch", lambda dirs, **kw: ran.extend(dirs) or {})
+    cfg = load_config(dict(TINY, sample={"kind": "soil", "vbp_pct": 12.0},
+                           soil={"radius_mm": [2.88, 3.0]},  # r_min/r_max 0.96: the cached template
+                           dst=dict(TINY["dst"], variants=["soil"])))
+    out = tmp_path / "soil"
+    lines = []
+    run_pipeline(cfg, out, echo=lines.append)
+    st = _stages(out)
+    assert "library" not in st and "generate" not in st
+    assert not (out / "library").exists() and not (out / "generate").exists()
+    assert any("skipped: sample.kind soil" in ln for ln in lines)
+    meta = json.loads((out / "sample" / "sample.json").read_text())
+    assert meta["counts"]["n_block_balls"] == 0 and meta["counts"]["n_soil_balls"] > 0
+    assert [d.name for d in ran] == ["soil_100kpa", "soil_200kpa"]

@@ -47,8 +47,9 @@ MPI_NO_CHECKPOINT = ("checkpoints after the start are not written under MPI (YAD
                      "redistribute; docs/yade.md, MPI)")
 TS_COLUMNS = ["time_s", "step", "shear_disp_mm", "vertical_disp_mm", "shear_stress_kpa",
               "normal_stress_kpa", "cracks_tensile", "cracks_shear", "unbalanced_force",
-              "inertial_number", "coordination", "shear_force_kn", "shear_force_lower_kn",
-              "normal_force_kn", "area_mm2", "kinetic_energy_j", "floor_force_kn"]
+              "inertial_number", "inertial_number_band", "shear_rate_band_1_s", "z_band_mm",
+              "coordination", "shear_force_kn", "shear_force_lower_kn", "normal_force_kn",
+              "area_mm2", "kinetic_energy_j", "floor_force_kn"]
 CRACK_COLUMNS = ["time_s", "x_mm", "y_mm", "z_mm", "type", "shear_disp_mm", "phase", "block",
                  "ball1", "ball2"]
 ROT_COLUMNS = ["x_mm", "y_mm", "z_mm", "radius_mm", "owner", "rot_y_rad"]
@@ -83,6 +84,7 @@ class DstState:
     shear_wall_s: float = 0.0
     stats_unb: list = dataclasses.field(default_factory=list)
     stats_I: list = dataclasses.field(default_factory=list)
+    stats_I_band: list = dataclasses.field(default_factory=list)
     tracker: dict | None = None
     last_checkpoint: str | None = None
     servo_vi: float = 0.0
@@ -93,6 +95,7 @@ class DstState:
     rho: float = float("nan")
     I_nominal: float | None = None
     n_patched: int = 0
+    locked_elastic_energy_j: float = -1.0  # stored in the contacts at the first step (-1: not yet)
     resumed: int = 0
     control_time_s: dict = dataclasses.field(
         default_factory=lambda: {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
@@ -351,6 +354,7 @@ class Controls:
             self.ts = srm_mpi.NullRecorder(st.ts_rows if resumed else 0)
             self.cr = srm_mpi.NullRecorder(st.crack_rows if resumed else 0)
         self.limits = divergence_limits(spec, st)
+        self.e_start = None  # elastic energy at the first step, added to ke_max (after_step)
         self.servo = Servo(st, self.target, float(num["servo_gain"]),
                            float(num["servo_max_velocity"]), self.every["servo_interval_steps"],
                            ki=float(num["servo_integral_gain"]))
@@ -411,6 +415,15 @@ class Controls:
             t0 = time.time()
             self.patch()
             cost["patcher"] += time.time() - t0
+        if self.e_start is None and step >= 1:
+            # energy is not created: the kinetic energy may reach what the packing stores at its
+            # start (a sample balanced under a locked-in stress, soil.protocol paper) on top of
+            # the boundary-work allowance, but not more
+            e = sc.elastic_energy()
+            self.e_start = float(WORLD.allsum(e)) if WORLD.active else e
+            self.limits["ke_max"] += self.e_start
+            if st.locked_elastic_energy_j < 0:
+                st.locked_elastic_energy_j = self.e_start
         if step % every["check_interval_steps"] == 0:
             t0 = time.time()
             why = (srm_mpi.check_divergence(WORLD, self.limits) if WORLD.active
@@ -484,6 +497,23 @@ def consolidate(spec, st, c, resumed):
     c.checkpoint(0.0, "consolidation")
 
 
+def band_shear_rate(st):
+    """(largest shear rate 1/s, its height m) of the balls' v_x profile between floor and lid,
+    in slabs two soil-ball diameters thick (``srm_contract.shear_rate_profile``); under MPI the
+    balls of every rank, on rank 0."""
+    rows = []
+    for bid in st.ball_ids:
+        if WORLD.owns(bid):
+            s = O.bodies[bid].state
+            rows.append((s.pos[2], s.vel[0]))
+    rows = WORLD.gather(rows)
+    if not WORLD.is_root or not rows:
+        return 0.0, float("nan")
+    zv = np.asarray(rows, float)
+    return sc.contract.shear_rate_profile(zv[:, 0], zv[:, 1], st.box["z0"], plate_z(st),
+                                          2.0 * st.d_mean)
+
+
 def record(spec, st, c, d, v):
     """One ``timeseries.csv`` row at shear displacement ``d``; servo-band bookkeeping."""
     tol = float(spec["numerics"]["stress_tolerance"])
@@ -491,6 +521,9 @@ def record(spec, st, c, d, v):
     c.wall()
     unb = WORLD.unbalanced_force()
     I = v / st.H * st.d_mean * math.sqrt(st.rho / max(m["sigma"], 1e-9))
+    # the inertial number where the sample shears (issue 18): the band's own shear rate
+    g_band, z_band = band_shear_rate(st)
+    I_band = g_band * st.d_mean * math.sqrt(st.rho / max(m["sigma"], 1e-9))
     counts = c.counts()
     coord, ke = WORLD.coordination(), WORLD.kinetic_energy()
     floor = WORLD.force(st.box["floor"], 2)
@@ -499,7 +532,8 @@ def record(spec, st, c, d, v):
               "vertical_disp_mm": 1e3 * vdisp,
               "shear_stress_kpa": m["tau"] / 1e3, "normal_stress_kpa": m["sigma"] / 1e3,
               "cracks_tensile": counts[0], "cracks_shear": counts[1],
-              "unbalanced_force": unb, "inertial_number": I,
+              "unbalanced_force": unb, "inertial_number": I, "inertial_number_band": I_band,
+              "shear_rate_band_1_s": g_band, "z_band_mm": 1e3 * z_band,
               "coordination": coord, "shear_force_kn": m["T"] / 1e3,
               "shear_force_lower_kn": m["T_lower"] / 1e3, "normal_force_kn": m["N"] / 1e3,
               "area_mm2": 1e6 * m["area"], "kinetic_energy_j": ke,
@@ -508,6 +542,7 @@ def record(spec, st, c, d, v):
     if d > 0:
         st.stats_unb.append(unb)
         st.stats_I.append(I)
+        st.stats_I_band.append(I_band)
         if abs(m["sigma"] - c.target) > tol * c.target:
             st.servo_band_violations += 1
     return m
@@ -580,6 +615,10 @@ def finish(spec, st, c):
         if max(st.stats_I) > max_I:
             st.warnings.append("quasi-static check: inertial number reached %.3g > %.3g; "
                                "lower the shear velocity" % (max(st.stats_I), max_I))
+        if st.stats_I_band and max(st.stats_I_band) > max_I:
+            st.warnings.append("quasi-static check: inertial number in the shear band reached "
+                               "%.3g > %.3g (the band shears faster than v/H); lower the shear "
+                               "velocity (dst.inertial_number)" % (max(st.stats_I_band), max_I))
     if st.servo_band_violations:
         st.warnings.append("normal stress outside +-%.0f %% at %d of %d records"
                            % (100 * float(num["stress_tolerance"]), st.servo_band_violations,
@@ -644,9 +683,14 @@ def summary(spec, st, status, extra=None):
         "inertial_number_target": float(num["inertial_number"]),
         "inertial_number": st.I_nominal,
         "inertial_number_max": max(st.stats_I) if st.stats_I else None,
+        "inertial_number_band_max": max(st.stats_I_band) if st.stats_I_band else None,
+        "inertial_number_band_median": (float(np.median(st.stats_I_band)) if st.stats_I_band
+                                        else None),
         "unbalanced_force_median_shear": float(np.median(st.stats_unb)) if st.stats_unb else None,
         "sample_height_mm": 1e3 * st.H,
         "contacts_patched": n_patched,
+        "locked_elastic_energy_j": (st.locked_elastic_energy_j
+                                    if st.locked_elastic_energy_j >= 0 else None),
         "threads": int(os.environ.get("OMP_NUM_THREADS", "0") or 0),
         "last_checkpoint": st.last_checkpoint, "warnings": st.warnings,
         "resumed": st.resumed,

@@ -110,7 +110,9 @@ BALANCE_SPEC = {"spec_version": (), "test": (), "sample": (), "box_diameter": ()
                 "box_height": (), "young": (), "wall_young": (),
                 "density_soil": (), "density_block": (), "friction": (), "damping": (),
                 "max_iter": (), "unbalanced_force": (), "max_overlap": (), "check_every": (),
-                "timestep_safety": (), "wall_segments": (), "rest_displacement": ()}
+                "timestep_safety": (), "wall_segments": (), "rest_displacement": (),
+                "mode": (), "young_soil": (), "grow_rate": (), "grow_stress_limit": (),
+                "grow_patience": (), "grow_max_iter": ()}
 SCHEMAS = {"dst": DST_SPEC, "ucs": UCS_SPEC, "balance": BALANCE_SPEC}
 
 
@@ -362,3 +364,34 @@ def peak_of(shear_disp_mm, shear_stress_kpa, target_mm=None) -> dict:
     at_end = bool(d[k] >= end - PEAK_AT_END_FRACTION * (end - d0) - 1e-12)
     return {"index": k, "shear_stress_kpa": float(t[k]), "shear_disp_mm": float(d[k]),
             "at_end": at_end}
+
+
+def shear_rate_profile(z, vx, z_lo, z_hi, bin_width, min_balls=3):
+    """Largest shear rate of a sample's horizontal-velocity profile, and where it is.
+
+    The ball centres ``z`` (m) and x-velocities ``vx`` (m/s) are binned in horizontal slabs of
+    ``bin_width`` between ``z_lo`` and ``z_hi``; each slab holding at least ``min_balls`` balls
+    gives its mean v_x at its balls' mean height, and the shear rate is the difference quotient
+    between neighbouring slabs (exact for a linear profile). Returns ``(gamma_dot_max,
+    z_at_max)`` in 1/s and m (``(0.0, nan)`` with fewer than two slabs). For a profile
+    v0 (1 + tanh((z - zc) / w)) / 2 it gives v0 w ln cosh(b / w) / b^2 for slabs b (zc on a slab
+    edge), i.e. v0 / (2 w) within 2 % for b <= w / 2: the shear band of a DST is 10-13 mm, a few
+    slabs of two soil-ball diameters.
+    """
+    z = np.asarray(z, float)
+    vx = np.asarray(vx, float)
+    n_bins = max(int(math.floor((z_hi - z_lo) / bin_width)), 1)
+    edges = z_lo + bin_width * np.arange(n_bins + 1)
+    idx = np.searchsorted(edges, z, side="right") - 1
+    ok = (idx >= 0) & (idx < n_bins)
+    cnt = np.bincount(idx[ok], minlength=n_bins)
+    tot = np.bincount(idx[ok], weights=vx[ok], minlength=n_bins)
+    zsum = np.bincount(idx[ok], weights=z[ok], minlength=n_bins)
+    keep = cnt >= min_balls
+    if np.count_nonzero(keep) < 2:
+        return 0.0, float("nan")
+    zc = zsum[keep] / cnt[keep]
+    vm = tot[keep] / cnt[keep]
+    g = np.abs(np.diff(vm) / np.diff(zc))
+    k = int(np.argmax(g))
+    return float(g[k]), float(0.5 * (zc[k] + zc[k + 1]))

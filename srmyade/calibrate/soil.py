@@ -21,8 +21,10 @@ from __future__ import annotations
 import copy
 import csv
 import math
+import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -193,7 +195,7 @@ def calibration_plan(cfg, *, quick: bool = False) -> dict:
         ``box_diameter_mm``, ``height_mm``, ``normal_stresses_kpa``, ``seeds``,
         ``max_evaluations``, ``bounds`` ((friction lo, hi), (rolling lo, hi)), ``start``
         (``materials.soil`` friction and rolling, clipped), ``step``, ``target``, ``tol``,
-        ``quick``.
+        ``quick``, ``workers``.
     """
     c = cfg.calibrate_soil
     D = c.quick_box_diameter_mm if quick else c.box_diameter_mm
@@ -214,7 +216,7 @@ def calibration_plan(cfg, *, quick: bool = False) -> dict:
             "seeds": [int(v) for v in (c.seeds[:1] if quick else c.seeds)],
             "max_evaluations": int(c.quick_max_evaluations if quick else c.max_evaluations),
             "bounds": bounds, "start": start, "step": tuple(c.initial_step),
-            "trust_radius": c.trust_radius,
+            "trust_radius": c.trust_radius, "workers": int(c.workers),
             "target": (cfg.paper.soil_lab_cohesion_kpa, cfg.paper.soil_lab_friction_deg),
             "tol": (c.cohesion_tol_kpa, c.friction_tol_deg)}
 
@@ -325,37 +327,52 @@ def evaluate_envelope(cfg, out_dir: str | Path, friction: float, rolling: float,
                  r["seed"]): r for r in read_evaluations(csv_path)}
     D, H = plan["box_diameter_mm"], plan["height_mm"]
     ecfg = _box_cfg(cfg, D, H, friction, rolling)
-    rows, run_dirs = [], []
+    jobs, run_dirs = [], []
     for seed in plan["seeds"]:
-        sdir = None
         for sigma in plan["normal_stresses_kpa"]:
-            key = _key(friction, rolling, D, sigma, seed)
             rd = (out / "runs" / f"f{friction:.4f}_r{rolling:.4f}" / f"d{D:g}mm_s{seed}"
                   / f"soil_{sigma:g}kpa")
             run_dirs.append(rd)
-            if key in done:
-                rows.append(done[key])
-            else:
-                sdir = sdir or soil_sample(cfg, out / "samples", diameter_mm=D, height_mm=H,
-                                           seed=seed)
-                t0 = time.time()
-                s = runner(sdir, rd, ecfg, sigma)
-                row = {"friction": float(friction), "rolling": float(rolling),
-                       "box_diameter_mm": D, "normal_stress_kpa": float(sigma),
-                       "peak_kpa": float(s["peak_shear_stress_kpa"]),
-                       "disp_at_peak_mm": float(s["shear_disp_at_peak_mm"]), "seed": int(seed),
-                       "wall_s": round(time.time() - t0, 2),
-                       "peak_at_end": bool(s.get("peak_at_end", False)),
-                       "status": s.get("status", "ok"),
-                       "run_dir": str(rd.relative_to(out)) if rd.is_relative_to(out) else str(rd)}
-                _append_row(csv_path, row)
-                rows.append(row)
-                _log.info("DST f=%.4f r=%.4f D=%g mm seed %d, %g kPa: peak %.1f kPa at %.2f mm%s "
-                          "(%.0f s)", friction, rolling, D, seed, sigma, row["peak_kpa"],
-                          row["disp_at_peak_mm"], " (still rising at the end)"
-                          if row["peak_at_end"] else "", row["wall_s"])
+            jobs.append((seed, sigma, rd, _key(friction, rolling, D, sigma, seed)))
+    todo = [j for j in jobs if j[3] not in done]
+    # samples first (serially: one build per seed, reused by every stress and parameter set)
+    samples = {seed: soil_sample(cfg, out / "samples", diameter_mm=D, height_mm=H, seed=seed)
+               for seed in sorted({j[0] for j in todo})}
+    lock = threading.Lock()
+
+    def one(job) -> None:
+        seed, sigma, rd, key = job
+        t0 = time.time()
+        s = runner(samples[seed], rd, ecfg, sigma)
+        row = {"friction": float(friction), "rolling": float(rolling),
+               "box_diameter_mm": D, "normal_stress_kpa": float(sigma),
+               "peak_kpa": float(s["peak_shear_stress_kpa"]),
+               "disp_at_peak_mm": float(s["shear_disp_at_peak_mm"]), "seed": int(seed),
+               "wall_s": round(time.time() - t0, 2),
+               "peak_at_end": bool(s.get("peak_at_end", False)),
+               "status": s.get("status", "ok"),
+               "run_dir": str(rd.relative_to(out)) if rd.is_relative_to(out) else str(rd)}
+        with lock:
+            _append_row(csv_path, row)
+            done[key] = row
             if bar is not None:
                 bar.update(1)
+        _log.info("DST f=%.4f r=%.4f D=%g mm seed %d, %g kPa: peak %.1f kPa at %.2f mm%s "
+                  "(%.0f s)", friction, rolling, D, seed, sigma, row["peak_kpa"],
+                  row["disp_at_peak_mm"], " (still rising at the end)"
+                  if row["peak_at_end"] else "", row["wall_s"])
+
+    if bar is not None:
+        bar.update(len(jobs) - len(todo))
+    workers = max(1, min(int(plan.get("workers", 1)), len(todo) or 1))
+    if workers == 1:
+        for job in todo:
+            one(job)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            for fut in [pool.submit(one, job) for job in todo]:
+                fut.result()      # re-raises a DST's error (the finished rows are kept)
+    rows = [done[j[3]] for j in jobs]
     sig = [r["normal_stress_kpa"] for r in rows]
     tau = [r["peak_kpa"] for r in rows]
     fit = fit_mohr_coulomb(sig, tau, confidence=cfg.post.confidence)

@@ -63,7 +63,8 @@ def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_dista
                    merge_ratio: float = 0.8, min_peak_mm: float = 1.0,
                    concavity: float | None = 0.05, seed_dynamic_mm: float | None = 1.0,
                    crease_depth_vox: float | None = 4.0, pair_excess: float | None = 0.0,
-                   info: list | None = None) -> tuple[np.ndarray, int]:
+                   info: list | None = None, grey: np.ndarray | None = None,
+                   level: float | None = None) -> tuple[np.ndarray, int]:
     """Split a binary object into touching bodies by a watershed of its distance map.
 
     Parameters
@@ -105,6 +106,12 @@ def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_dista
         between the two bodies), ``volume_moved_mm3`` (voxels re-assigned by the
         contact plane), ``volumes_mm3`` of the two bodies and ``method``
         (``watershed`` or ``crease``).
+    grey, level : ndarray (same shape as ``filled``) and float, optional
+        The grey image and the level of the bodies' surface (their half-way
+        threshold). With both, each contact plane is moved along its normal to
+        the rim where the two bodies' sub-voxel surfaces cross
+        (:func:`_surface_crossing_point`); without, the plane of the crease's
+        gap is kept.
 
     Returns
     -------
@@ -143,7 +150,7 @@ def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_dista
         method = "crease"
     if n > 1:
         before = regions
-        regions = _cut_at_contact_planes(regions, filled, sp, n)
+        regions = _cut_at_contact_planes(regions, filled, sp, n, grey=grey, level=level)
         if info is not None:
             info.extend(_split_quality(before, regions, sp, n, method))
     return regions, int(n if filled.any() else 0)
@@ -399,14 +406,16 @@ def _neck_values(regions: np.ndarray, edt: np.ndarray, n: int) -> dict[tuple[int
     return necks
 
 
-def _cut_at_contact_planes(regions: np.ndarray, filled: np.ndarray, sp: np.ndarray, n: int) -> np.ndarray:
+def _cut_at_contact_planes(regions: np.ndarray, filled: np.ndarray, sp: np.ndarray, n: int, *,
+                           grey: np.ndarray | None = None, level: float | None = None) -> np.ndarray:
     """Move the boundary of each touching pair onto the plane of their contact rim.
 
     The watershed of the distance map bends the boundary of a small block
     pressed on a big one into the small one. The rim where the two surfaces
     meet (surface voxels of one region next to the other) is nearly planar for
     convex bodies; voxels of the pair within 1.5 rim radii of its centre are
-    re-assigned by the side of the rim's best-fit plane.
+    re-assigned by the side of the rim's best-fit plane (refined as in
+    :func:`_cut_pair`; ``grey``, ``level``: see :func:`split_touching`).
     """
     from scipy import ndimage as ndi
 
@@ -419,15 +428,22 @@ def _cut_at_contact_planes(regions: np.ndarray, filled: np.ndarray, sp: np.ndarr
     for (i, j) in pairs:
         bi, bj = boxes[i - 1], boxes[j - 1]
         box = tuple(slice(max(min(a.start, b.start) - 1, 0), max(a.stop, b.stop) + 1) for a, b in zip(bi, bj))
-        _cut_pair(out, regions, surface, box, i, j, sp)
+        _cut_pair(out, regions, surface, box, i, j, sp,
+                  grey=None if grey is None else grey[box], level=level)
     return out
 
 
-def _cut_pair(out, regions, surface, box, i, j, sp, refine_gap: bool = True) -> None:
+def _cut_pair(out: np.ndarray, regions: np.ndarray, surface: np.ndarray, box: tuple[slice, ...], i: int, j: int,
+              sp: np.ndarray, refine_gap: bool = True, *, grey: np.ndarray | None = None,
+              level: float | None = None) -> None:
     """Re-assign the voxels of regions i, j near their contact rim by the rim plane (in place).
 
     With ``refine_gap``, the rim's plane is replaced by the converged plane of the gap a
-    closing fills in the crease (:func:`_iterate_gap_plane`), when there is one.
+    closing fills in the crease (:func:`_iterate_gap_plane`), when there is one. With
+    ``grey`` (the crop ``box`` of the grey image) and ``level``, that plane is then
+    moved along its normal through the centroid of the rim where the two bodies'
+    surfaces cross (:func:`_surface_crossing_point`), when that rim is found; the ball
+    of re-assigned voxels is centred there too.
     """
     from scipy import ndimage as ndi
 
@@ -449,6 +465,10 @@ def _cut_pair(out, regions, surface, box, i, j, sp, refine_gap: bool = True) -> 
         refined = _iterate_gap_plane(ri | rj, sp, c, normal, rho)
         if refined is not None:
             c, normal = refined
+    if grey is not None and level is not None:
+        crossing = _surface_crossing_point(grey, level, regions, i, j, sp, c, normal)
+        if crossing is not None:
+            c = crossing
     cj = np.argwhere(rj).mean(axis=0) * sp
     if np.dot(cj - c, normal) < 0:
         normal = -normal
@@ -463,6 +483,138 @@ def _cut_pair(out, regions, surface, box, i, j, sp, refine_gap: bool = True) -> 
         if m > 1:
             sizes = np.bincount(parts.ravel())[1:]
             view[(parts > 0) & (parts != int(np.argmax(sizes)) + 1)] = other
+
+
+def _plane_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares plane of points (N, 3): centroid and unit normal (smallest principal axis)."""
+    c = points.mean(axis=0)
+    _w, v = np.linalg.eigh(np.cov((points - c).T))
+    return c, v[:, 0]
+
+
+def _pair_surface(grey: np.ndarray, level: float, regions: np.ndarray, i: int, j: int,
+                  sp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Sub-voxel surface of a pair of bodies: marching-cubes vertices of ``grey`` at ``level``.
+
+    Only the grey within two voxels of the pair is used. Returns the vertices (mm),
+    the body (i or j) of the pair voxel nearest to each, and the voxel index each
+    rounds to; None when the level is not crossed.
+    """
+    from scipy import ndimage as ndi
+    from skimage.measure import marching_cubes
+
+    pair = (regions == i) | (regions == j)
+    low = float(min(float(grey.min()), level)) - 1.0
+    field = np.where(ndi.binary_dilation(pair, iterations=2), grey, low).astype(np.float32)
+    try:
+        verts = marching_cubes(field, float(level), spacing=tuple(float(x) for x in sp))[0]
+    except (ValueError, RuntimeError):
+        return None
+    idx = np.clip(np.rint(verts / sp).astype(np.int64), 0, np.array(pair.shape) - 1)
+    _d, nearest = ndi.distance_transform_edt(~pair, sampling=sp, return_indices=True)
+    body = regions[tuple(nearest[:, idx[:, 0], idx[:, 1], idx[:, 2]])]
+    return verts, body, idx
+
+
+def _surface_crossing_point(grey: np.ndarray, level: float, regions: np.ndarray, i: int, j: int,
+                            sp: np.ndarray, centre: np.ndarray, normal: np.ndarray, *,
+                            beside_mm: float = 0.7, reach_mm: float = 2.0, patch_mm: float = 2.5,
+                            band_mm: float = 3.0, step_mm: float = 0.5, min_dihedral_deg: float = 20.0,
+                            min_points: int = 8) -> np.ndarray | None:
+    """Centroid of the rim where the surfaces of two pressed bodies, extrapolated from beside it, cross.
+
+    Parameters
+    ----------
+    grey : ndarray
+        Grey image of the pair's box.
+    level : float
+        Grey level of the bodies' surface (their half-way threshold).
+    regions : int ndarray
+        Labels of the box; the pair is ``i`` and ``j``.
+    sp : ndarray (3,)
+        Voxel size Z, Y, X in mm.
+    centre, normal : ndarray (3,)
+        Current contact plane (mm in the box, unit normal): the rim is sought within
+        ``band_mm`` of it.
+    beside_mm : float
+        Surface within this distance of the other body is the crease, rounded by the
+        scanner's blur, the median filter and the threshold; it gives the rim's
+        sample points but is not fitted.
+    reach_mm : float
+        Surface of each body from ``beside_mm`` to this distance from the other is fitted.
+    patch_mm : float
+        Each rim sample's two surface patches are those fitted vertices within this radius.
+    band_mm, step_mm : float
+        Rim samples: crease vertices within ``band_mm`` of the plane, one per ``step_mm`` cell.
+    min_dihedral_deg : float
+        A sample whose two patches meet at a smaller angle shows no crease and is skipped.
+    min_points : int
+        Fewest vertices of a patch, and fewest rim points for a result.
+
+    Returns
+    -------
+    ndarray (3,) or None
+        The rim's centroid (mm in the box), or None when fewer than ``min_points``
+        rim points were found.
+
+    Notes
+    -----
+    The gap a closing fills in the crease is a wedge whose centroid lies on its
+    bisector. Where the two surfaces meet at unequal slopes (a steep small block on
+    a flatter big one) the bisector leans out of the contact plane, so the gap
+    plane sits too far on the steeper body's side (+0.1 to +0.5 mm into the
+    smaller block on the phantoms). Each rim point here is instead where the two
+    planes fitted to the surfaces just beside the crease cross (the plane through
+    the sample, normal to their crossing line, gives the point): this is the
+    crossing of the two surfaces, where the ground truth puts the contact, and the
+    rounded crease itself is not used. Only the plane's position is taken from it:
+    its tilt is noisier than the gap plane's.
+    """
+    from scipy import ndimage as ndi
+    from scipy.spatial import cKDTree
+
+    surf = _pair_surface(grey, level, regions, i, j, sp)
+    if surf is None:
+        return None
+    verts, body, idx = surf
+    to_other = {i: ndi.distance_transform_edt(regions != j, sampling=sp)[tuple(idx.T)],
+                j: ndi.distance_transform_edt(regions != i, sampling=sp)[tuple(idx.T)]}
+    crease = np.zeros(len(verts), bool)
+    patches = {}
+    for k in (i, j):
+        own = body == k
+        crease |= own & (to_other[k] < beside_mm)
+        fit = verts[own & (to_other[k] >= beside_mm) & (to_other[k] <= reach_mm)]
+        patches[k] = (cKDTree(fit), fit) if len(fit) >= min_points else None
+    if patches[i] is None or patches[j] is None:
+        return None
+    samples = verts[crease & (np.abs((verts - centre) @ normal) <= band_mm)]
+    samples = samples[np.unique(np.floor(samples / step_mm).astype(np.int64), axis=0, return_index=True)[1]]
+    rim = [p for p in (_patch_crossing(q, patches[i], patches[j], patch_mm, min_dihedral_deg, min_points)
+                       for q in samples) if p is not None]
+    return np.mean(rim, axis=0) if len(rim) >= min_points else None
+
+
+def _patch_crossing(q: np.ndarray, patch_a: tuple, patch_b: tuple, radius_mm: float, min_dihedral_deg: float,
+                    min_points: int) -> np.ndarray | None:
+    """Point where the planes of two surface patches near ``q`` cross, nearest ``q`` along their crossing line.
+
+    ``patch_a``, ``patch_b``: (KD-tree, points) of each body's fitted surface. None when a
+    patch has fewer than ``min_points`` points within ``radius_mm`` of ``q`` or the planes
+    meet at less than ``min_dihedral_deg``.
+    """
+    planes = []
+    for tree, pts in (patch_a, patch_b):
+        near = tree.query_ball_point(q, radius_mm)
+        if len(near) < min_points:
+            return None
+        planes.append(_plane_fit(pts[near]))
+    (ca, na), (cb, nb) = planes
+    if np.degrees(np.arccos(min(1.0, abs(float(na @ nb))))) < min_dihedral_deg:
+        return None
+    line = np.cross(na, nb)
+    line /= np.linalg.norm(line)
+    return np.linalg.solve(np.array([na, nb, line]), np.array([na @ ca, nb @ cb, line @ q]))
 
 
 class _SurfaceHull:
@@ -757,7 +909,7 @@ def segment_blocks(volume: np.ndarray, spacing_mm: Sequence[float], *, median_si
         pair_info: list[dict] = []
         regions, nreg = split_touching(filled, sp, min_distance_mm=watershed_min_distance_mm,
                                        merge_ratio=watershed_merge_ratio, min_peak_mm=max(0.1 * dthr, float(sp.min())),
-                                       info=pair_info)
+                                       info=pair_info, grey=cgrey, level=t_loc)
         if nreg > 1:
             n_split += 1
             splits.extend(dict(p, component=ci) for p in pair_info)

@@ -14,7 +14,8 @@ from srmyade.errors import InputError, SrmyadeError
 from srmyade.pack.block_balls import BlockBalls, block_balls
 from srmyade.pack.placement import balls_outside_cylinder, place_blocks
 from srmyade.pack.plots import plot_sample
-from srmyade.pack.relax import overlap_stats
+from srmyade.pack.protocol import protocol_soil
+from srmyade.pack.relax import overlap_stats, relax_soil
 from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
 from srmyade.pack.shapes import RadialShape
 from srmyade.pack.soil import overlap_degree, porosity_curve, soil_fill, union_porosity
@@ -114,8 +115,13 @@ def _box(cfg):
 
 
 def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
-    """Place the blocks, fill with soil, pick the deletion threshold on the porosity after the
-    geometric overlap relaxation (the soil positions returned are relaxed); no YADE balancing.
+    """Place the blocks, fill with soil and delete by Eq. 20 as ``soil.protocol`` says; no YADE.
+
+    ``relaxed``: the threshold is picked on the porosity after the geometric overlap relaxation
+    (the soil positions returned are relaxed). ``paper``: the threshold that reaches the target
+    on ball volumes, positions as filled (overlaps kept). ``compacted``: that same set, shrunk
+    by ``sample.compaction_start_scale`` and relaxed; ``arrays["ball_radius_final"]`` holds the
+    full radii the YADE growth brings it to (docs/pack.md §7).
 
     Returns
     -------
@@ -177,20 +183,34 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     curve = porosity_curve(O, srad, spos, bpos, brad, v_blocks, v_box,
                            sorted(set(list(cfg.soil.overlap_thresholds_pct) + [0.0, 100.0])))
     t_relax = time.time()
-    try:
-        ch = relaxed_threshold(O, spos, srad, bpos, brad, bown, block_volume_balls=v_blocks,
-                               box_volume=v_box, target_porosity=cfg.soil.target_porosity,
-                               diameter=Dbox, height=Hbox, block_centres=pl.pos,
-                               tol=cfg.sample.max_overlap, max_iter=cfg.sample.relax_max_iter,
-                               seed=ss_relax)
-    except PorosityUnreachable as e:
-        e.curve = curve_feasibility(curve, e.runs)
-        raise
+    protocol = cfg.soil.protocol
+    radius_final = None
+    if protocol == "relaxed":
+        try:
+            ch = relaxed_threshold(O, spos, srad, bpos, brad, bown, block_volume_balls=v_blocks,
+                                   box_volume=v_box, target_porosity=cfg.soil.target_porosity,
+                                   diameter=Dbox, height=Hbox, block_centres=pl.pos,
+                                   tol=cfg.sample.max_overlap, max_iter=cfg.sample.relax_max_iter,
+                                   seed=ss_relax)
+        except PorosityUnreachable as e:
+            e.curve = curve_feasibility(curve, e.runs)
+            raise
+        start_scale = 1.0
+    else:  # paper / compacted (srmyade.pack.protocol)
+        ch = protocol_soil(protocol, O, spos, srad, bpos, brad, bown, block_centres=pl.pos,
+                           block_volume_balls=v_blocks, box_volume=v_box,
+                           target_porosity=cfg.soil.target_porosity, diameter=Dbox, height=Hbox,
+                           tol=cfg.sample.max_overlap, max_iter=cfg.sample.relax_max_iter,
+                           start_scale=cfg.sample.compaction_start_scale, seed=ss_relax)
+        start_scale = ch.start_scale
+        if protocol == "compacted":
+            radius_final = ch.radius_final
     keep = ch.keep
     thr, por = ch.threshold, ch.porosity
     por_union_before = union_porosity(np.vstack([bpos[~bvoid], spos[keep]]),
                                       np.concatenate([brad[~bvoid], srad[keep]]), v_box)
-    spos, srad, O = ch.pos, srad[keep], O[keep]
+    spos, O = ch.pos, O[keep]
+    srad = ch.radius if protocol != "relaxed" else srad[keep]
     placed = pl.index
     arrays = {
         "format_version": np.int64(FORMAT_VERSION),
@@ -213,7 +233,11 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         "box_diameter": np.float64(Dbox), "box_height": np.float64(Hbox),
         "box_split_z": np.float64(split), "box_floor_z": np.float64(0.0),
     }
+    if radius_final is not None:  # compacted: the soil is shrunk; YADE grows it to these radii
+        arrays["ball_radius_final"] = np.concatenate([brad, radius_final])
+    relax = ch.relax
     info = {
+        "soil_protocol": protocol, "soil_start_scale": start_scale,
         "vbp_target_pct": cfg.sample.vbp_pct, "vbp_reached_pct": 100 * pl.vbp,
         "vbp_balls_pct": 100 * v_blocks / v_box,
         "blocks_placed": int(len(placed)), "blocks_generated": len(blocks.models),
@@ -223,11 +247,10 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         "porosity_target": cfg.soil.target_porosity, "porosity_after_deletion": por,
         "porosity_before_balancing_union": por_union_before,
         "porosity_curve": curve_feasibility(curve, ch.runs),
-        "relaxation": {"converged": bool(ch.relax.converged), "reason": ch.relax.reason,
-                       "iterations": int(ch.relax.iterations),
-                       "max_overlap": float(ch.relax.max_overlap),
-                       "tolerance": cfg.sample.max_overlap,
-                       "wall_time_s": time.time() - t_relax},
+        "relaxation": None if relax is None else {
+            "converged": bool(relax.converged), "reason": relax.reason,
+            "iterations": int(relax.iterations), "max_overlap": float(relax.max_overlap),
+            "tolerance": cfg.sample.max_overlap, "wall_time_s": time.time() - t_relax},
         "relaxation_runs": ch.runs,
         "block_solid_fraction_mean": float(np.mean([blocks.models[k].stats["solid_fraction"]
                                                     for k in placed])),
@@ -257,11 +280,12 @@ def _overlaps_of(arrays) -> dict:
                          floor_z=float(arrays["box_floor_z"]))
 
 
-def _overlap_violations(stats: dict, tol: float) -> list[str]:
-    """Pair types whose largest overlap breaks the limits (soil: ``tol``; blocks: 0.1 %)."""
+def _overlap_violations(stats: dict, tol: float, block_tol: float = 1e-3) -> list[str]:
+    """Pair types whose largest overlap breaks the limits (soil: ``tol``; blocks: ``block_tol``,
+    0.1 % after a geometric placement; ``compacted`` samples rest under a stress and get ``tol``)."""
     bad = []
     for kind, st in stats.items():
-        lim = tol if kind.startswith("soil") else 1e-3
+        lim = tol if kind.startswith("soil") else block_tol
         if st["max"] > lim * (1 + 1e-6):
             bad.append(f"{kind} {100 * st['max']:.2f} %")
     return bad
@@ -296,12 +320,96 @@ def advise_porosity(blocks: BlockSet, cfg, seed: int, lowest: float) -> float | 
     return None
 
 
+def advise_compaction(blocks: BlockSet, cfg, seed: int, lowest: float, balance: Balancer,
+                      work_dir) -> float | None:
+    """The smallest ``soil.target_porosity`` on a 0.005 grid above ``lowest`` that compacts.
+
+    Like :func:`advise_porosity` for ``soil.protocol: compacted``: each candidate is built as
+    ``build_sample`` would build it (same block models and seed, the YADE growth included);
+    a candidate that jams moves the next one above the porosity it reached.
+    """
+    import copy
+
+    target = math.ceil(round((lowest + ADVICE_STEP) / ADVICE_STEP, 6)) * ADVICE_STEP
+    for k in range(ADVICE_TRIES):
+        trial = copy.deepcopy(cfg)
+        trial.soil.target_porosity = round(target, 6)
+        try:
+            arrays, _ = assemble_sample(blocks, trial, seed=np.random.SeedSequence(seed).spawn(2)[1])
+            balanced, summ = balance(arrays, trial, Path(work_dir) / f"try{k + 1}")
+            _after_compaction(arrays, balanced, summ, trial, seed)
+            return round(target, 6)
+        except CompactionJammed as e:
+            target = math.ceil(round(max(e.lowest + ADVICE_STEP, target + ADVICE_STEP)
+                                     / ADVICE_STEP, 6)) * ADVICE_STEP
+        except InputError:
+            return None
+    return None
+
+
 def _advice_text(advice: float | None, lowest: float) -> str:
     if advice is None:
         return (f"No target from {lowest:.3f} up {ADVICE_TRIES} steps of {ADVICE_STEP:g} built: use "
                 "smaller soil balls (soil.radius_mm) or a larger box")
     return (f"Set soil.target_porosity >= {advice:.3f} (checked: a build at that target relaxes "
             "overlap-free), or use smaller soil balls (soil.radius_mm) or a larger box")
+
+
+class CompactionJammed(InputError):
+    """``compacted``: the soil jammed before it reached its size (the target porosity is below
+    what the compaction reaches). ``lowest`` is the porosity (ball volumes) it reached."""
+
+    def __init__(self, message: str, lowest: float):
+        super().__init__(message)
+        self.lowest = lowest
+        self.advice: float | None = None
+
+
+def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: int) -> dict:
+    """The grown sample, or :class:`CompactionJammed` with the porosity reached.
+
+    Balls YADE left in the sliver between its facet polygon and the exact cylinder are pushed
+    back by the geometric relaxation (a few steps: those overlaps are tiny)."""
+    v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
+    keep = ~arrays["ball_in_void"]
+    r_reached = balanced["ball_radius"]
+    por_reached = float(1.0 - np.sum(4.0 / 3.0 * np.pi * r_reached[keep] ** 3) / v_box)
+    summary["porosity_reached"] = por_reached
+    if summary.get("jammed"):
+        r_reached = r_reached * np.where(arrays["ball_owner"] < 0, summary["alpha_below_limit"]
+                                         / summary["alpha_reached"], 1.0)
+        por_reached = float(1.0 - np.sum(4.0 / 3.0 * np.pi * r_reached[keep] ** 3) / v_box)
+        summary["porosity_reached"] = por_reached
+        why = (f"jammed at {summary['alpha_below_limit']:.4f} of its size (mean stress above "
+               f"sample.compaction_stress_kpa = {cfg.sample.compaction_stress_kpa:g} kPa for "
+               f"{cfg.sample.compaction_patience} checks)"
+               if summary.get("grow_reason") == "jammed" else
+               f"stopped at {summary['alpha_reached']:.4f} of its size after "
+               f"sample.compaction_max_iter = {cfg.sample.compaction_max_iter} steps (raise it)")
+        raise CompactionJammed(
+            f"target porosity {cfg.soil.target_porosity:.3f} cannot be reached by compaction: the "
+            f"frictionless soil {why}, porosity {por_reached:.3f}", por_reached)
+    soil = arrays["ball_owner"] < 0
+    bal = dict(balanced)
+    st = _overlaps_of(bal)
+    bad = _overlap_violations(st, cfg.sample.max_overlap, cfg.sample.max_overlap)
+    summary["geometric_touch_up"] = bool(bad)
+    if bad:
+        _log.info("compaction: %s against the exact cylinder; geometric touch-up", ", ".join(bad))
+        blk = ~soil
+        res = relax_soil(bal["ball_pos"][soil], bal["ball_radius"][soil], bal["ball_pos"][blk],
+                         bal["ball_radius"][blk], diameter=float(arrays["box_diameter"]),
+                         height=float(arrays["box_height"]), block_owner=bal["ball_owner"][blk],
+                         block_centres=bal["block_pos"], tol=cfg.sample.max_overlap,
+                         max_iter=cfg.sample.relax_max_iter, seed=seed,
+                         desc="touching up the compacted soil")
+        pos = bal["ball_pos"].copy()
+        pos[soil] = res.pos
+        bal["ball_pos"] = pos
+    summary["overlap_after"] = _overlaps_of(bal)
+    summary["check_passed"] = summary.get("status") == "converged"
+    summary["positions_used"] = "yade"
+    return bal
 
 
 def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None = None) -> Path:
@@ -371,28 +479,54 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                              lowest=e.lowest, tol=cfg.sample.max_overlap)
         raise
     tol = cfg.sample.max_overlap
+    protocol = cfg.soil.protocol
     info["overlap_after_relaxation"] = _overlaps_of(arrays)
     bal_summary = None
+    if protocol == "compacted" and not (balance and cfg.sample.balance):
+        raise InputError("soil.protocol compacted grows the soil in YADE: it needs the YADE "
+                         "balancing (sample.balance: true, and no --no-balance)")
     if balance and cfg.sample.balance:
         balanced, bal_summary = balance(arrays, cfg, out / "balance")
-        st = _overlaps_of(balanced)
-        bad = _overlap_violations(st, tol)
-        bal_summary["overlap_after"] = st
-        bal_summary["check_passed"] = (bal_summary.get("status") == "converged"
-                                       and bal_summary.get("max_overlap", 1.0) <= tol)
-        bal_summary["positions_used"] = "geometric" if bad else "yade"
-        if bad:  # e.g. balls drifting into the sliver between the facet polygon and the circle
-            _log.info("YADE balancing: %s against the exact cylinder; keeping the geometrically "
-                      "relaxed positions", ", ".join(bad))
+        if protocol == "compacted":
+            try:
+                arrays = _after_compaction(arrays, balanced, bal_summary, cfg, seed)
+            except CompactionJammed as e:
+                e.advice = advise_compaction(blocks, cfg, seed, e.lowest, balance,
+                                             out / "balance_advice")
+                e.args = (str(e) + ". " + (
+                    f"Set soil.target_porosity >= {e.advice:.3f} (checked: a build at that target "
+                    "compacts to full size)" if e.advice is not None else
+                    f"No target up to {ADVICE_TRIES} steps of {ADVICE_STEP:g} above it compacted") +
+                    ", or raise sample.compaction_stress_kpa, or use smaller soil balls",)
+                write_json(out / "compaction.json",
+                           provenance(cfg, stage="build", seed=seed, error=str(e),
+                                      porosity_target=cfg.soil.target_porosity,
+                                      porosity_lowest_reached=e.lowest,
+                                      porosity_advised=e.advice, balance=bal_summary))
+                raise
         else:
-            arrays = balanced
+            st = _overlaps_of(balanced)
+            bad = _overlap_violations(st, tol) if protocol == "relaxed" else []
+            bal_summary["overlap_after"] = st
+            bal_summary["check_passed"] = (bal_summary.get("status") == "converged"
+                                           and (protocol == "paper"
+                                                or bal_summary.get("max_overlap", 1.0) <= tol))
+            bal_summary["positions_used"] = "geometric" if bad else "yade"
+            if bad:  # e.g. balls drifting into the sliver between the facet polygon and the circle
+                _log.info("YADE balancing: %s against the exact cylinder; keeping the geometrically "
+                          "relaxed positions", ", ".join(bad))
+            else:
+                arrays = balanced
         if not bal_summary["check_passed"]:
             _log.warning("YADE balancing did not come to rest within sample.balance_max_iter "
                          "(status %s, max overlap %.4f)", bal_summary.get("status"),
                          bal_summary.get("max_overlap", float("nan")))
+    elif protocol == "paper":
+        _log.warning("soil.protocol paper without the YADE balancing: the sample keeps the "
+                     "overlaps of the deletion step (no balancing)")
     final = _overlaps_of(arrays)
-    bad = _overlap_violations(final, tol)
-    if bad:
+    bad = _overlap_violations(final, tol, tol if protocol == "compacted" else 1e-3)
+    if bad and protocol != "paper":
         raise SrmyadeError(f"the sample overlaps beyond sample.max_overlap = {100 * tol:g} % "
                            f"({', '.join(bad)}) after balancing; please report this")
     info["overlap"] = final
@@ -411,6 +545,14 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
         "lens volumes subtracted); porosity_balls = 1 - sum of their ball volumes / V_box (the "
         "quantity matched to soil.target_porosity); porosity_blocks_solid = 1 - (block volumes + "
         "soil ball volumes) / V_box")
+    info["porosity_paper"] = info["porosity_balls"]
+    info["porosity_paper_definition"] = ("the paper's porosity (Section 4.2): 1 - sum of the "
+                                         "ball volumes / V_box, overlaps counted twice")
+    info["locked_in_mean_stress_kpa"] = (None if bal_summary is None or "mean_stress_pa" not in
+                                         bal_summary else 1e-3 * bal_summary["mean_stress_pa"])
+    info["locked_in_lid_pressure_kpa"] = (None if bal_summary is None or "lid_pressure_pa" not in
+                                          bal_summary else 1e-3 * bal_summary["lid_pressure_pa"])
+    info["unbalanced_force"] = None if bal_summary is None else bal_summary.get("unbalanced_force")
     info["balanced"] = bal_summary is not None and bool(bal_summary["check_passed"])
     info["balance"] = bal_summary
     out_box = balls_outside_cylinder(arrays["ball_pos"], arrays["ball_radius"],

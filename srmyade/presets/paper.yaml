@@ -95,6 +95,10 @@ soil:                       # Section 4.2, Eq. 20, Fig. 13b
   target_porosity: 0.38
   overlap_thresholds_pct: [10, 20, 30, 40, 50, 60, 70, 75, 80, 90]
   paper_threshold_pct: 75.0
+  protocol: compacted       # compacted: soil grown in YADE to full size at a low stress, overlap-free;
+                            # paper: Eq. 20 deletion to the target on ball volumes, overlaps left, YADE
+                            # balancing (the paper's steps; soil left inside blocks breaks 98 % of their
+                            # bonds in the DST, measured); relaxed: overlap-free by geometry (docs/pack.md §7)
 
 sample:                     # Section 4.1
   kind: srm                  # srm: blocks + soil; soil: soil only, random dense packing (Sec. 4.3.1, docs/pack.md)
@@ -112,6 +116,11 @@ sample:                     # Section 4.1
   balance_rest_displacement: 1.0e-3  # at rest when no ball moved more than this x r_min per check
   max_overlap: 0.02          # overlap / smaller radius allowed after balancing (soil-soil, soil-block, walls)
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
+  compaction_stress_kpa: 5.0 # compacted: growth waits while the packing's mean stress is above this
+  compaction_start_scale: 0.85  # compacted: soil starts at this x its size (overlap-free by geometry)
+  compaction_growth_rate: 0.002 # compacted: radius growth per balance_check_every steps (4x when loose)
+  compaction_patience: 30    # compacted: checks without growth = jammed
+  compaction_max_iter: 200000  # compacted: step limit of the growth
 
 materials:                  # Tables 3 and 4
   profile: calibrated       # block from srmyade/presets/calibrated_block.yaml (calibrate block);
@@ -194,6 +203,7 @@ calibrate_soil:             # srmyade calibrate soil (Section 4.3.1, Fig. 15a; d
   quick_box_diameter_mm: 98.0   # --quick: 10 diameters
   quick_normal_stresses_kpa: [100.0, 300.0, 500.0]
   quick_max_evaluations: 5
+  workers: 2                    # DSTs at once (each yade -j1): one per core
 
 calibrate_block:            # srmyade calibrate block (Section 4.3.2, Fig. 15b-d; docs/calibration.md)
   size_mm: 64.0             # the paper's crushed block

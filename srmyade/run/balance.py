@@ -29,6 +29,12 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     """Relax the assembly in YADE (``yade_scripts/balance.py``) with contacts as stiff as the
     DST's; return updated arrays and the YADE summary.
 
+    The mode follows ``soil.protocol`` (docs/pack.md): ``relaxed`` -> ``check``; ``paper`` ->
+    ``paper`` (at rest on the forces alone, overlaps kept; the soil at the DST's soil modulus);
+    ``compacted`` -> ``grow`` (``arrays`` carries ``ball_radius_final``: the soil grows from its
+    shrunk radii under ``sample.compaction_stress_kpa``; the returned arrays have the radii
+    reached and no ``ball_radius_final``).
+
     Blocks move as rigid clumps: their poses and fracture boxes follow (Kabsch fit of each
     block's balls). The run stops once the largest overlap (``penetrationDepth`` / smaller radius
     over all interactions) is within ``sample.max_overlap`` and the unbalanced force below
@@ -40,8 +46,12 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     for name in ("balance.py", "srm_contract.py"):
         with resources.as_file(resources.files("srmyade.yade_scripts").joinpath(name)) as f:
             shutil.copy(f, work / name)
+    mode = {"relaxed": "check", "paper": "paper", "compacted": "grow"}[cfg.soil.protocol]
+    extra = {}
+    if mode == "grow":
+        extra["ball_radius_final"] = arrays["ball_radius_final"]
     np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"], ball_radius=arrays["ball_radius"],
-             ball_owner=arrays["ball_owner"])
+             ball_owner=arrays["ball_owner"], **extra)
     m = cfg.materials
     e_star = max(m.soil.young_mpa, m.block.young_mpa, m.soil_block.young_mpa, m.clump.young_mpa)
     sc = cfg.sample
@@ -54,13 +64,22 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
         "max_iter": sc.balance_max_iter, "unbalanced_force": sc.balance_unbalanced_force,
         "max_overlap": sc.max_overlap, "check_every": sc.balance_check_every,
         "timestep_safety": sc.balance_timestep_safety, "wall_segments": sc.balance_wall_segments,
-        "rest_displacement": sc.balance_rest_displacement}
+        "rest_displacement": sc.balance_rest_displacement, "mode": mode,
+        # paper: the soil at the DST's soil modulus; else every ball at the stiffest
+        "young_soil": (young_from_pfc(m.soil.young_mpa * 1e6) if mode == "paper"
+                       else young_from_pfc(e_star * 1e6)),
+        "grow_rate": sc.compaction_growth_rate, "grow_stress_limit": sc.compaction_stress_kpa * 1e3,
+        "grow_patience": sc.compaction_patience, "grow_max_iter": sc.compaction_max_iter}
     write_json(work / "balance_spec.json", contract.check_spec(spec))
     summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
                        timeout_s=cfg.dst.timeout_s)
-    new = np.load(work / "balanced.npz")["ball_pos"]
+    with np.load(work / "balanced.npz") as z:
+        new = z["ball_pos"]
+        new_r = z["ball_radius"] if "ball_radius" in z.files else arrays["ball_radius"]
     out = dict(arrays)
     out["ball_pos"] = new
+    out["ball_radius"] = np.asarray(new_r, float)
+    out.pop("ball_radius_final", None)
     owner = arrays["ball_owner"]
     K = len(arrays["block_size_mm"])
     bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
