@@ -499,8 +499,8 @@ def consolidate(spec, st, c, resumed):
 
 def band_shear_rate(st):
     """(largest shear rate 1/s, its height m) of the balls' v_x profile between floor and lid,
-    in slabs two soil-ball diameters thick (``srm_contract.shear_rate_profile``); under MPI the
-    balls of every rank, on rank 0."""
+    in slabs one soil-ball diameter thick (``srm_contract.shear_rate_profile``; a granular band
+    is no thinner than a few diameters); under MPI the balls of every rank, on rank 0."""
     rows = []
     for bid in st.ball_ids:
         if WORLD.owns(bid):
@@ -511,7 +511,7 @@ def band_shear_rate(st):
         return 0.0, float("nan")
     zv = np.asarray(rows, float)
     return sc.contract.shear_rate_profile(zv[:, 0], zv[:, 1], st.box["z0"], plate_z(st),
-                                          2.0 * st.d_mean)
+                                          st.d_mean)
 
 
 def record(spec, st, c, d, v):

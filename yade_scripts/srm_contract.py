@@ -375,8 +375,9 @@ def shear_rate_profile(z, vx, z_lo, z_hi, bin_width, min_balls=3):
     between neighbouring slabs (exact for a linear profile). Returns ``(gamma_dot_max,
     z_at_max)`` in 1/s and m (``(0.0, nan)`` with fewer than two slabs). For a profile
     v0 (1 + tanh((z - zc) / w)) / 2 it gives v0 w ln cosh(b / w) / b^2 for slabs b (zc on a slab
-    edge), i.e. v0 / (2 w) within 2 % for b <= w / 2: the shear band of a DST is 10-13 mm, a few
-    slabs of two soil-ball diameters.
+    edge), i.e. v0 / (2 w) within 4 % for b <= w / 2 and 0.66 v0 / (2 w) at b = 2 w: a DST's
+    band (10-13 mm in the paper) in slabs of one soil-ball diameter is smeared, so the result is
+    a lower bound of the band's rate.
     """
     z = np.asarray(z, float)
     vx = np.asarray(vx, float)
