@@ -189,6 +189,28 @@ def _provenance_section(runs, metrics) -> str:
                     "wall time (s)"], rows, left=2) + "".join(details))
 
 
+def _sample_state_html(runs) -> str:
+    """One line per distinct sample state of the runs (``spec.json`` ``sample_stats.sample_state``:
+    the soil protocol, porosity under both definitions and the locked-in stress; docs/pack.md §7)."""
+    states = []
+    for r in runs:
+        st = (r.spec.get("sample_stats") or {}).get("sample_state")
+        if st and st not in states:
+            states.append(st)
+    if not states:
+        return ""
+
+    def num(v, fmt):
+        return "n/a" if v is None else format(v, fmt)
+
+    items = [f"protocol <b>{html.escape(str(st.get('soil_protocol') or 'relaxed (older build)'))}</b>, "
+             f"porosity {num(st.get('porosity'), '.3f')} (paper's definition, ball volumes: "
+             f"{num(st.get('porosity_paper'), '.3f')}), locked-in mean stress "
+             f"{num(st.get('locked_in_mean_stress_kpa'), '.1f')} kPa" for st in states]
+    return ("<p class=meta><b>Sample</b>: " + "; ".join(items) + " (docs/pack.md §7: a "
+            "sample's density and locked-in stress control φ and the dilation).</p>")
+
+
 def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, lab_csv=None) -> Path:
     """Write ``report.html`` (no external files: every figure is a data URI).
 
@@ -234,6 +256,7 @@ def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, l
                        "DST where the label names a soil file, Table 3 otherwise (docs/calibration.md).</p>"
                        if all(p.startswith("calibrated") for p in profiles) else
                        " — <b>runs with different materials profiles are mixed</b>.</p>"))
+    state_html = _sample_state_html(runs)
     doc = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
@@ -244,6 +267,7 @@ def write_report(path, *, runs, metrics, strength, bands, figures, notes, cfg, l
 analysis config hash {config_hash(cfg)}{' · lab data: ' + html.escape(lab_csv) if lab_csv else ''} ·
 after Zhang, Hu, Boldini et al., Computers and Geotechnics 2021, Sections 5.1–5.3</p>
 {profile_html}
+{state_html}
 <p class="toc"><a href="#strength">Strength</a><a href="#compare">Variants</a><a href="#figures">Figures</a>
 <a href="#runs">Runs</a><a href="#band">Band</a><a href="#provenance">Provenance</a></p>
 {notes_html}

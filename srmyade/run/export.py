@@ -85,6 +85,25 @@ def _sample_stats(balls: dict, n_blocks: int) -> dict:
     }
 
 
+SAMPLE_STATE_KEYS = ("soil_protocol", "porosity", "porosity_paper", "locked_in_mean_stress_kpa")
+
+
+def sample_state(sample: Path) -> dict | None:
+    """How the sample got its density, from the ``sample.json`` beside ``sample.npz``:
+    ``soil_protocol``, ``porosity`` (union), ``porosity_paper`` (ball volumes),
+    ``locked_in_mean_stress_kpa`` (docs/pack.md §7); None without a readable sample.json
+    (a hand-made sample), keys it lacks (an older build) None."""
+    meta = Path(sample).parent / "sample.json"
+    try:
+        d = json.loads(meta.read_text())
+    except (OSError, ValueError):
+        return None
+    out = {k: d.get(k) for k in SAMPLE_STATE_KEYS}
+    if out["porosity_paper"] is None:
+        out["porosity_paper"] = d.get("porosity_balls")
+    return out
+
+
 def _density_scaling(dst, balls: dict, variant: str, mats: dict) -> dict:
     """The ``density_scaling`` block of a DST spec: target time step = factor x the unscaled one
     (``timestep_safety`` x the P-wave critical time step of the variant's balls)."""
@@ -156,6 +175,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     sample = find_sample(sample_dir)
     balls, n_blocks = _load_variant(sample, variant)
     st = _sample_stats(balls, n_blocks)
+    st["sample_state"] = sample_state(sample)
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
     mats = yade_materials(cfg.materials)
