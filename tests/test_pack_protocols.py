@@ -13,6 +13,7 @@ from test_pack_assembly import _blocks_for, _cfg, _sphere_set
 
 from srmyade.pack import build_sample, load_sample
 from srmyade.pack.build import CompactionJammed
+from srmyade.pack.threshold import PorosityUnreachable
 from srmyade.run.balance import balance_sample
 from srmyade.run.materials import young_from_pfc
 
@@ -84,7 +85,7 @@ def test_compacted_protocol_is_denser_than_relaxed_and_overlap_free(tmp_path):
     assert meta["locked_in_mean_stress_kpa"] <= 2 * cfg.sample.compaction_stress_kpa
     # the relaxed protocol cannot build this target in the same box
     cfg.soil.protocol = "relaxed"
-    with pytest.raises(Exception, match=r"cannot be reached without overlaps"):
+    with pytest.raises(PorosityUnreachable, match=r"cannot be reached without overlaps"):
         build_sample(cfg, gs, tmp_path / "relaxed", seed=2, balance=False)
 
 
