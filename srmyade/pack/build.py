@@ -365,21 +365,25 @@ class CompactionJammed(InputError):
         self.advice: float | None = None
 
 
+def _ball_porosity(arrays: dict, radius: np.ndarray) -> float:
+    """``1 - sum V_ball / V_box`` of the fractured-set balls (void balls excluded) at ``radius``."""
+    v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
+    keep = ~arrays["ball_in_void"]
+    return float(1.0 - np.sum(4.0 / 3.0 * np.pi * radius[keep] ** 3) / v_box)
+
+
 def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: int) -> dict:
     """The grown sample, or :class:`CompactionJammed` with the porosity reached.
 
     Balls YADE left in the sliver between its facet polygon and the exact cylinder are pushed
     back by the geometric relaxation (a few steps: those overlaps are tiny)."""
-    v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
-    keep = ~arrays["ball_in_void"]
     r_reached = balanced["ball_radius"]
-    por_reached = float(1.0 - np.sum(4.0 / 3.0 * np.pi * r_reached[keep] ** 3) / v_box)
-    summary["porosity_reached"] = por_reached
-    if summary.get("jammed"):
+    if summary.get("jammed"):  # the soil at the largest size seen below the stress limit
         r_reached = r_reached * np.where(arrays["ball_owner"] < 0, summary["alpha_below_limit"]
                                          / summary["alpha_reached"], 1.0)
-        por_reached = float(1.0 - np.sum(4.0 / 3.0 * np.pi * r_reached[keep] ** 3) / v_box)
-        summary["porosity_reached"] = por_reached
+    por_reached = _ball_porosity(arrays, r_reached)
+    summary["porosity_reached"] = por_reached
+    if summary.get("jammed"):
         why = (f"jammed at {summary['alpha_below_limit']:.4f} of its size (mean stress above "
                f"sample.compaction_stress_kpa = {cfg.sample.compaction_stress_kpa:g} kPa for "
                f"{cfg.sample.compaction_patience} checks)"
@@ -406,7 +410,8 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
         pos = bal["ball_pos"].copy()
         pos[soil] = res.pos
         bal["ball_pos"] = pos
-    summary["overlap_after"] = _overlaps_of(bal)
+        st = _overlaps_of(bal)
+    summary["overlap_after"] = st
     summary["check_passed"] = summary.get("status") == "converged"
     summary["positions_used"] = "yade"
     return bal
@@ -534,8 +539,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     keep = ~arrays["ball_in_void"]
     v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
     info["porosity"] = union_porosity(arrays["ball_pos"][keep], arrays["ball_radius"][keep], v_box)
-    info["porosity_balls"] = float(1.0 - np.sum(4.0 / 3.0 * np.pi * arrays["ball_radius"][keep] ** 3)
-                                   / v_box)
+    info["porosity_balls"] = _ball_porosity(arrays, arrays["ball_radius"])
     soil = arrays["ball_owner"] < 0
     info["porosity_blocks_solid"] = float(
         1.0 - (np.sum(arrays["block_volume_mm3"]) * 1e-9
