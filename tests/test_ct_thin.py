@@ -268,34 +268,28 @@ def test_crease_plane_iteration_needed_for_boxy_face():
     assert min(side.sum(), (~side).sum()) * 0.125 == pytest.approx(v_small, rel=0.03)
 
 
-@functools.lru_cache(maxsize=1)
-def _scanned_boxy_face_pair():
-    """Phantom seed 100's 12 mm boxy block (p = 4.7) pressed 8 % into a 21 mm boxy one (p = 4.4), scanned.
+def _scan_pair(big: dict, small: dict, d, shape, *, noise_seed: int = 3):
+    """Scan of ``small`` pressed 8 % into ``big`` along the direction ``d`` (from big to small).
 
     Rendered as make_phantom does (0.6 x 0.45 x 0.45 mm voxels, partial volumes, 0.6-voxel PSF,
     noise 60, in foam), with its truth: each block's partial-volume sum, the overlap split by the
-    best-fit plane of the rim where the two surfaces cross. Returns the scan, the spacing and
-    (centre, truth volume mm^3) of the small and the big block.
+    best-fit plane of the rim where the two surfaces cross. ``big`` holds its ``center_mm`` in the
+    box; the small block's centre is set as make_phantom sets a pair's. Returns the scan, the
+    spacing and (centre, truth volume mm^3) of the small and the big block.
     """
     from srmyade.ct import phantom as ph
 
     sp = np.array([0.6, 0.45, 0.45])
-    big = {"semi_axes_mm": np.array([11.59, 10.59, 7.77]), "exponent": 4.39,
-           "rotation": _orthonormal([[-0.1115, -0.076, -0.9909], [0.3824, 0.917, -0.1133],
-                                     [0.9173, -0.3915, -0.0732]]), "center_mm": np.array([13.0, 16.0, 24.0])}
-    small = {"semi_axes_mm": np.array([6.84, 6.04, 3.68]), "exponent": 4.74,
-             "rotation": _orthonormal([[-0.9462, 0.0331, -0.322], [-0.1717, -0.8945, 0.4128],
-                                       [-0.2744, 0.4459, 0.852]])}
-    d = np.array([0.1078, -0.1197, -0.9869]) / np.linalg.norm([0.1078, -0.1197, -0.9869])
-    small["center_mm"] = big["center_mm"] + 0.92 * (ph._radius_along(big, d) + ph._radius_along(small, -d)) * d
-    shape = (45, 72, 90)
+    d = np.asarray(d, float) / np.linalg.norm(d)
+    reach = ph._radius_along(big, d) + ph._radius_along(small, -d)
+    small = dict(small, center_mm=big["center_mm"] + 0.92 * reach * d)
     g = _grid(shape, sp)
     h = float(np.cbrt(np.prod(sp)))
     occ = {k: np.clip(0.5 - ph._radial_distance(g, b)[0] / h, 0.0, 1.0) for k, b in (("big", big), ("small", small))}
     img = np.full(shape, 520.0, np.float32)
     for k in ("big", "small"):
         img = img * (1 - occ[k]) + 2600.0 * occ[k]
-    img = ndi.gaussian_filter(img, 0.6) + np.random.default_rng(3).normal(0, 60, shape).astype(np.float32)
+    img = ndi.gaussian_filter(img, 0.6) + np.random.default_rng(noise_seed).normal(0, 60, shape).astype(np.float32)
     p0, n = ph._contact_plane(small, big, np.random.default_rng(0))     # normal from small to big
     v_small = float(np.where((occ["big"] > 0) & ((g - p0) @ n > 0), 0.0, occ["small"]).sum() * np.prod(sp))
     v_big = float(np.maximum(occ["big"], occ["small"]).sum() * np.prod(sp)) - v_small
@@ -303,23 +297,65 @@ def _scanned_boxy_face_pair():
     return vol, sp, (small["center_mm"], v_small), (big["center_mm"], v_big)
 
 
+@functools.lru_cache(maxsize=1)
+def _scanned_boxy_face_pair():
+    """Phantom seed 100's 12 mm boxy block (p = 4.7) pressed 8 % into a 21 mm boxy one (p = 4.4), scanned."""
+    big = {"semi_axes_mm": np.array([11.59, 10.59, 7.77]), "exponent": 4.39,
+           "rotation": _orthonormal([[-0.1115, -0.076, -0.9909], [0.3824, 0.917, -0.1133],
+                                     [0.9173, -0.3915, -0.0732]]), "center_mm": np.array([13.0, 16.0, 24.0])}
+    small = {"semi_axes_mm": np.array([6.84, 6.04, 3.68]), "exponent": 4.74,
+             "rotation": _orthonormal([[-0.9462, 0.0331, -0.322], [-0.1717, -0.8945, 0.4128],
+                                       [-0.2744, 0.4459, 0.852]])}
+    return _scan_pair(big, small, [0.1078, -0.1197, -0.9869], (45, 72, 90))
+
+
+@functools.lru_cache(maxsize=1)
+def _scanned_boxy_edge_pair():
+    """Phantom seed 106's 12 mm boxy block (p = 4.9) pressed by an edge 8 % into a 20 mm ellipsoid, scanned."""
+    big = {"semi_axes_mm": np.array([13.95, 10.14, 5.92]), "exponent": 2.0,
+           "rotation": _orthonormal([[-0.9591, 0.2305, 0.1643], [-0.271, -0.9153, -0.2981],
+                                     [0.0817, -0.3304, 0.9403]]), "center_mm": np.array([16.0, 16.0, 16.0])}
+    small = {"semi_axes_mm": np.array([7.42, 6.06, 3.65]), "exponent": 4.89,
+             "rotation": _orthonormal([[0.4865, -0.707, -0.5133], [-0.5335, 0.2249, -0.8154],
+                                       [0.6919, 0.6705, -0.2677]])}
+    return _scan_pair(big, small, [0.6452, 0.4053, 0.6476], (55, 71, 74))
+
+
 def _orthonormal(m) -> np.ndarray:
     q, r = np.linalg.qr(np.array(m, float))
     return q * np.sign(np.diag(r))
+
+
+def _pair_volume_errors(vol, sp, small, big):
+    """Segment a scanned pair; return the segmentation and dV/V of the (small, big) block (filled voxels)."""
+    seg = segment_blocks(vol, sp, remove_container=False)
+    errs = []
+    for centre, v_true in (small, big):
+        k = int(seg.labels[tuple(np.rint(centre / sp).astype(int))])
+        assert k > 0
+        errs.append(seg.blocks[k - 1]["n_voxels_filled"] * float(np.prod(sp)) / v_true - 1.0)
+    return seg, errs
 
 
 def test_boxy_face_pair_scanned_is_split_within_3pct():
     # the gap plane of this pair sits on the steep small block's side (its crease's wedge leans
     # out of the contact plane): -3.6 % in voxels; moved onto the crossing of the two surfaces
     # fitted beside the crease, the small block is within 3 % (docs/ct.md, Pressed pairs)
-    vol, sp, small, big = _scanned_boxy_face_pair()
-    seg = segment_blocks(vol, sp, remove_container=False)
+    seg, errs = _pair_volume_errors(*_scanned_boxy_face_pair())
     assert len(seg.blocks) == 2 and seg.stats["splits"][0]["method"] == "crease"
-    for centre, v_true in (small, big):
-        k = int(seg.labels[tuple(np.rint(centre / sp).astype(int))])
-        assert k > 0
-        v = seg.blocks[k - 1]["n_voxels_filled"] * float(np.prod(sp))
-        assert v == pytest.approx(v_true, rel=0.03)
+    assert np.abs(errs).max() < 0.03
+
+
+def test_boxy_block_pressed_by_an_edge_is_cut_at_its_crease():
+    # the gap a closing fills in this crease is a thin wedge on one side of the ring only (the
+    # block's face meets the ellipsoid at a small angle there, steeply elsewhere): the iterated gap
+    # plane converged 18 deg off and the small block came out -12.4 % (big +2.2 %); the plane of the
+    # concave surface vertices, which ring the contact all round, is 3 deg off: -3.6 % (big +0.3 %).
+    # The rest is the plane's offset (+0.1-0.2 mm into the small block) on a 12 mm block.
+    seg, (e_small, e_big) = _pair_volume_errors(*_scanned_boxy_edge_pair())
+    assert len(seg.blocks) == 2 and seg.stats["splits"][0]["method"] == "crease"
+    assert abs(e_small) < 0.05
+    assert abs(e_big) < 0.03
 
 
 def _pair_truth(gap_vox: float, t_vox: float = 2.0) -> dict:
@@ -402,3 +438,33 @@ def test_block_keeps_descriptors_when_roundness_fails(monkeypatch):
     assert [row[f"centroid_{a}_mm"] for a in "xyz"] == pytest.approx([9.75] * 3, abs=0.1)
     assert row["roundness"] is None and axes is not None
     assert len(warnings) == 1 and "block 7: roundness failed" in warnings[0]
+
+
+def test_flat_block_cut_by_the_watershed_along_its_ridge_stays_one_block():
+    # phantom seed 111's flat 11 mm boxy block (p = 4.8) pressed on a 22 mm ellipsoid, cropped from
+    # the benchmark's phantom: noise breaks the flat ridge of its distance map into two seeds, and
+    # the union of its two watershed pieces has a concave bowl where their cut towards the big
+    # block bends into it (hull excess 0.07 against -0.06 and -0.00), so the concavity veto refused
+    # the merge and the block came out as its larger piece (-38 %). The block's own surface has no
+    # crease in that union (0.65 mm inside its hull, as in the piece; a pressed pair's crease rises
+    # by 1-3 mm): the pieces are merged, then split from the big block at their crease.
+    from srmyade.ct import phantom as ph
+
+    vol, sp, truth = make_phantom((150, 200, 200), (0.6, 0.45, 0.45), seed=111, n_blocks=8,
+                                  size_range_mm=(20.0, 30.0), n_pressed_pairs=2, press=0.08,
+                                  pair_size_ratio=(0.5, 0.85), fracture_min_block_mm=20.0,
+                                  fractures_per_block=(2, 3), fracture_thickness_mm=(0.8, 3.0),
+                                  fracture_pair_fraction=0.5, fracture_pair_gap_vox=(1.0, 4.0),
+                                  fracture_clearance_mm=2.0, fracture_length_frac=(0.3, 0.55))
+    big, small = truth["blocks"][2], truth["blocks"][3]
+    assert small["partner"] == 2 and small["D_mm"] < 12 and small["exponent"] > 4.5
+    box = np.array([big["bbox_vox"], small["bbox_vox"]])
+    lo = np.maximum(box[:, ::2].min(axis=0) - 4, 0)
+    hi = np.minimum(box[:, 1::2].max(axis=0) + 4, vol.shape)
+    seg = segment_blocks(vol[tuple(slice(a, b) for a, b in zip(lo, hi))], sp, remove_container=False)
+    g = _grid(hi - lo, sp) + lo * np.asarray(sp)
+    for blk in (small, big):
+        votes = np.bincount(seg.labels[ph._radial_distance(g, blk)[0] <= 0], minlength=len(seg.blocks) + 1)
+        k = int(np.argmax(votes[1:])) + 1
+        v = seg.blocks[k - 1]["n_voxels_filled"] * float(np.prod(sp))
+        assert v == pytest.approx(blk["volume_voxel_mm3"], rel=0.03)

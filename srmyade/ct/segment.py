@@ -146,7 +146,7 @@ def split_touching(filled: np.ndarray, spacing_mm: Sequence[float], *, min_dista
         regions, n = _merge_wide_necks(regions, edt, n, merge_ratio, sp if veto else None, concavity or 0.0)
     method = "watershed"
     if n == 1 and crease_depth_vox is not None and maybe_pair:
-        regions, n = _split_at_crease(filled, sp, crease_depth_vox, hull)
+        regions, n = _split_at_crease(filled, sp, crease_depth_vox, hull, grey=grey, level=level)
         method = "crease"
     if n > 1:
         before = regions
@@ -179,25 +179,35 @@ def _split_quality(before: np.ndarray, after: np.ndarray, sp: np.ndarray, n: int
 
 
 def _split_at_crease(filled: np.ndarray, sp: np.ndarray, depth_vox: float,
-                     hull: _SurfaceHull | None = None) -> tuple[np.ndarray, int]:
+                     hull: _SurfaceHull | None = None, *, grey: np.ndarray | None = None,
+                     level: float | None = None) -> tuple[np.ndarray, int]:
     """Split a waisted body with one distance-map seed along the plane of its crease.
 
     A small flat block pressed on a big one has no distance-map maximum of its
     own, but the union is not convex: its crease -- the surface voxels deepest
     inside the convex hull, deeper than ``depth_vox`` voxels (a convex block's
     surface is within about one voxel of its hull) -- rings the contact. The
-    plane of the contact is found by :func:`_crease_plane`; the body is cut by
-    it when both sides hold at least 3 % of the volume. ``hull``: the object's
-    :class:`_SurfaceHull`, if already built.
+    plane of the contact is that of the concave surface within 1.5 radii of the
+    deepest ring (surface voxels >= 0.6 of the deepest; :func:`_concave_rim_plane`,
+    on ``grey`` at ``level`` when given), else the crease's gap plane
+    (:func:`_crease_plane`); the body is cut by it when both sides hold at least
+    3 % of the volume. ``hull``: the object's :class:`_SurfaceHull`, if already built.
     """
     one = filled.astype(np.int32)
     hull = hull if hull is not None else _SurfaceHull(filled, sp)
     if hull.hull is None:
         return one, 1
-    depth = -(hull.points @ hull.hull.equations[:, :3].T + hull.hull.equations[:, 3]).max(axis=1)
+    depth = hull.depths()
     if depth.max() < depth_vox * float(sp.max()):
         return one, 1
-    plane = _crease_plane(filled, sp, hull.points, depth)
+    ring = hull.points[depth >= 0.6 * depth.max()]
+    plane = None
+    if len(ring) >= 12:
+        c = ring.mean(axis=0)
+        plane = _concave_rim_plane(filled, sp, c, 1.5 * float(np.sqrt(((ring - c) ** 2).sum(axis=1)).max()),
+                                   grey=grey, level=level)
+    if plane is None:
+        plane = _crease_plane(filled, sp, hull.points, depth)
     if plane is None:
         return one, 1
     c, normal = plane
@@ -438,8 +448,10 @@ def _cut_pair(out: np.ndarray, regions: np.ndarray, surface: np.ndarray, box: tu
               level: float | None = None) -> None:
     """Re-assign the voxels of regions i, j near their contact rim by the rim plane (in place).
 
-    With ``refine_gap``, the rim's plane is replaced by the converged plane of the gap a
-    closing fills in the crease (:func:`_iterate_gap_plane`), when there is one. With
+    With ``refine_gap``, the rim's plane is replaced by the plane of the crease: that of the
+    pair's concave surface vertices within 1.5 rim radii (:func:`_concave_rim_plane`), else
+    the converged plane of the gap a closing fills in the crease (:func:`_iterate_gap_plane`),
+    when there is one. With
     ``grey`` (the crop ``box`` of the grey image) and ``level``, that plane is then
     moved along its normal through the centroid of the rim where the two bodies'
     surfaces cross (:func:`_surface_crossing_point`), when that rim is found; the ball
@@ -461,8 +473,10 @@ def _cut_pair(out: np.ndarray, regions: np.ndarray, surface: np.ndarray, box: tu
         return
     normal = v[:, 0]
     rho = 1.5 * np.sqrt(((pts - c) ** 2).sum(axis=1)).max()
-    if refine_gap:   # the watershed rim leans into the smaller body: move it to the crease's gap
-        refined = _iterate_gap_plane(ri | rj, sp, c, normal, rho)
+    if refine_gap:   # the watershed rim leans into the smaller body: move it to the crease
+        refined = _concave_rim_plane(ri | rj, sp, c, rho, grey=grey, level=level)
+        if refined is None:
+            refined = _iterate_gap_plane(ri | rj, sp, c, normal, rho)
         if refined is not None:
             c, normal = refined
     if grey is not None and level is not None:
@@ -492,6 +506,106 @@ def _plane_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c, v[:, 0]
 
 
+def _iso_surface(mask: np.ndarray, sp: np.ndarray, grey: np.ndarray | None = None,
+                 level: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """Outer sub-voxel surface of a body: marching-cubes vertices (mm) and outward unit normals.
+
+    With ``grey`` and ``level``, the surface is ``grey``'s at ``level``, using only the grey
+    within two voxels of ``mask`` and taking the mask's interior (two voxels in) as solid, so
+    that voids inside (fractures) have no surface; without, the 0.5 level of the mask blurred
+    by a Gaussian of 0.6 voxel (the scanner's point-spread function of the phantom). None
+    when the level is not crossed.
+    """
+    from scipy import ndimage as ndi
+    from skimage.measure import marching_cubes
+
+    if grey is None or level is None:
+        field, level = ndi.gaussian_filter(mask.astype(np.float32), 0.6), 0.5
+    else:
+        low = float(min(float(grey.min()), level)) - 1.0
+        high = float(max(float(grey.max()), level)) + 1.0
+        field = np.where(ndi.binary_dilation(mask, iterations=2), grey, low).astype(np.float32)
+        field[ndi.binary_erosion(mask, iterations=2)] = high
+    try:   # gradient "descent": the normals point to lower values, out of the bright body
+        verts, _faces, normals, _v = marching_cubes(field, float(level), spacing=tuple(float(x) for x in sp),
+                                                    gradient_direction="descent")
+    except (ValueError, RuntimeError):
+        return None
+    return verts, normals
+
+
+def _concave_vertices(verts: np.ndarray, normals: np.ndarray, radius_mm: float, min_rise: float) -> np.ndarray:
+    """Vertices where the surface is concave: the centroid of the vertices within ``radius_mm``
+    lies more than ``min_rise * radius_mm`` outward of the vertex (along its normal).
+
+    Returns a bool array. On a convex body the neighbours' centroid lies inward (by about
+    ``radius_mm / (4 rho)`` of the radius for a curvature radius rho) or on the tangent plane
+    (a flat face); in the crease of two pressed bodies it lies outward, by a share of the
+    radius set by the crease's angle, whatever the voxel size.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(verts)
+    pairs = tree.query_pairs(radius_mm, output_type="ndarray")
+    a = np.concatenate([pairs[:, 0], pairs[:, 1], np.arange(len(verts))])
+    b = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(len(verts))])
+    count = np.bincount(a, minlength=len(verts))
+    rise = np.bincount(a, weights=np.einsum("ij,ij->i", verts[b] - verts[a], normals[a]), minlength=len(verts))
+    return rise / np.maximum(count, 1) > min_rise * radius_mm
+
+
+def _concave_rim_plane(mask: np.ndarray, sp: np.ndarray, centre: np.ndarray, radius_mm: float, *,
+                       grey: np.ndarray | None = None, level: float | None = None, neighbourhood_vox: float = 2.5,
+                       min_rise: float = 1.0 / 15.0,
+                       min_points: int = 12) -> tuple[np.ndarray, np.ndarray] | None:
+    """Best-fit plane of the crease of a pressed pair: its concave surface vertices (centre, unit normal).
+
+    Parameters
+    ----------
+    mask : bool ndarray
+        The pair (one body or two regions), in its box.
+    sp : ndarray (3,)
+        Voxel size Z, Y, X in mm.
+    centre, radius_mm : ndarray (3,), float
+        Only vertices within ``radius_mm`` of ``centre`` (mm in the box) count: the
+        crease, not other concavities.
+    grey, level : ndarray and float, optional
+        The grey of the box and the surface level (:func:`_iso_surface`).
+    neighbourhood_vox, min_rise : float
+        A vertex is concave when the centroid of its neighbours within ``neighbourhood_vox``
+        largest voxels lies ``min_rise`` of that radius outward of it (:func:`_concave_vertices`).
+    min_points : int
+        Fewest concave vertices.
+
+    Returns
+    -------
+    (centre, normal) or None
+        None when there are too few concave vertices or they are not planar
+        (``lambda_min > 0.25 lambda_mid``).
+
+    Notes
+    -----
+    The crease is the only concavity of the union of two convex blocks, and it rings
+    their contact: its concave vertices lie within about a voxel of the rim where the
+    two surfaces cross, all round it. The gap a closing fills in the crease
+    (:func:`_crease_gap_plane`) is a thin wedge where the surfaces meet at a small
+    angle and nearly empty where they meet steeply; on a boxy block pressed by an
+    edge it covers only part of the ring, and its plane can tilt far off
+    (phantom seed 106's 12 mm block: 18 degrees; this plane: 3 degrees).
+    """
+    surf = _iso_surface(mask, sp, grey, level)
+    if surf is None:
+        return None
+    verts, normals = surf
+    concave = _concave_vertices(verts, normals, neighbourhood_vox * float(sp.max()), min_rise)
+    pts = verts[concave & (((verts - centre) ** 2).sum(axis=1) <= radius_mm ** 2)]
+    if len(pts) < min_points:
+        return None
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    return (c, v[:, 0]) if w[0] <= 0.25 * w[1] else None
+
+
 def _pair_surface(grey: np.ndarray, level: float, regions: np.ndarray, i: int, j: int,
                   sp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Sub-voxel surface of a pair of bodies: marching-cubes vertices of ``grey`` at ``level``.
@@ -501,15 +615,12 @@ def _pair_surface(grey: np.ndarray, level: float, regions: np.ndarray, i: int, j
     rounds to; None when the level is not crossed.
     """
     from scipy import ndimage as ndi
-    from skimage.measure import marching_cubes
 
     pair = (regions == i) | (regions == j)
-    low = float(min(float(grey.min()), level)) - 1.0
-    field = np.where(ndi.binary_dilation(pair, iterations=2), grey, low).astype(np.float32)
-    try:
-        verts = marching_cubes(field, float(level), spacing=tuple(float(x) for x in sp))[0]
-    except (ValueError, RuntimeError):
+    surf = _iso_surface(pair, sp, grey, level)
+    if surf is None:
         return None
+    verts = surf[0]
     idx = np.clip(np.rint(verts / sp).astype(np.int64), 0, np.array(pair.shape) - 1)
     _d, nearest = ndi.distance_transform_edt(~pair, sampling=sp, return_indices=True)
     body = regions[tuple(nearest[:, idx[:, 0], idx[:, 1], idx[:, 2]])]
@@ -621,6 +732,9 @@ class _SurfaceHull:
     """Convex hull of the centres of a voxel body's surface voxels (6-connected erosion), built once.
 
     ``offset`` (voxels) is added to the indices: a crop of the body gives the same points.
+    ``outer`` (bool, shape of ``mask``): the surface of the whole object the body is part of;
+    with it, :attr:`on_outer` flags the surface points that are on it (not on a cut between
+    the body and the rest of the object).
 
     Attributes
     ----------
@@ -630,13 +744,18 @@ class _SurfaceHull:
         None when the points are degenerate (flat, too few).
     volume_mm3 : float
         Volume of the voxel body.
+    on_outer : bool ndarray (N,) or None
+        Points on the object's surface (None without ``outer``).
     """
 
-    def __init__(self, mask: np.ndarray, sp: np.ndarray, offset: Sequence[int] = (0, 0, 0)) -> None:
+    def __init__(self, mask: np.ndarray, sp: np.ndarray, offset: Sequence[int] = (0, 0, 0),
+                 outer: np.ndarray | None = None) -> None:
         from scipy import ndimage as ndi
         from scipy.spatial import ConvexHull, QhullError
 
-        self.points = (np.argwhere(mask & ~ndi.binary_erosion(mask)) + np.asarray(offset, np.int64)) * sp
+        surface = mask & ~ndi.binary_erosion(mask)
+        self.points = (np.argwhere(surface) + np.asarray(offset, np.int64)) * sp
+        self.on_outer = None if outer is None else outer[surface]
         self.volume_mm3 = float(np.count_nonzero(mask) * np.prod(sp))
         try:
             self.hull = ConvexHull(self.points)
@@ -649,6 +768,24 @@ class _SurfaceHull:
             return 0.0
         return float(1.0 - self.volume_mm3 / max(self.hull.volume, 1e-12))
 
+    def depths(self) -> np.ndarray:
+        """Depth (mm) of each surface point inside the hull (0 on it; zeros when there is no hull)."""
+        if self.hull is None:
+            return np.zeros(len(self.points))
+        eq = self.hull.equations
+        return -(self.points @ eq[:, :3].T + eq[:, 3]).max(axis=1)
+
+    def crease_depth(self) -> float:
+        """Largest :meth:`depths` of the points on the object's surface (all points without ``outer``), mm.
+
+        A cut between watershed regions may be a concave bowl, which raises :meth:`excess`;
+        only a waist of the object's own surface (the crease of a pressed pair) raises this.
+        """
+        d = self.depths()
+        if self.on_outer is not None:
+            d = d[self.on_outer]
+        return float(d.max()) if len(d) else 0.0
+
 
 def hull_excess(mask: np.ndarray, spacing_mm: Sequence[float]) -> float:
     """``1 - V / V_hull`` of a voxel body (0 for a convex body, more for a waisted pair).
@@ -660,12 +797,20 @@ def hull_excess(mask: np.ndarray, spacing_mm: Sequence[float]) -> float:
 
 
 def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float,
-                      spacing_mm: Sequence[float] | None = None, concavity: float = 0.05) -> tuple[np.ndarray, int]:
+                      spacing_mm: Sequence[float] | None = None, concavity: float = 0.05,
+                      crease_rise_vox: float = 1.0) -> tuple[np.ndarray, int]:
     """Greedy merge of neighbouring watershed regions with a neck/peak ratio >= ``ratio``.
 
     With ``spacing_mm``, a merge is refused when the union is waisted: its
     :func:`hull_excess` exceeds that of both parts (and 0) by more than
-    ``concavity`` -- two convex blocks pressed together over a wide contact.
+    ``concavity`` -- two convex blocks pressed together over a wide contact --
+    and the object's own surface in the union lies deeper inside the union's hull
+    than in either part's, by more than ``crease_rise_vox`` largest voxels
+    (:meth:`_SurfaceHull.crease_depth`: the crease ringing the contact). The
+    second test keeps the pieces of one flat block together, which the watershed
+    cuts along its ridge of equal distance values: their cut faces bend into the
+    block, so the pieces' union has a concave bowl and a hull excess like a
+    pressed pair's, but no crease of the block's surface.
     """
     from scipy import ndimage as ndi
 
@@ -682,17 +827,19 @@ def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float
             i = parent[i]
         return i
 
-    excess_of: dict[frozenset, float] = {}   # hull excess of a group of regions (groups recur)
+    shape_of: dict[frozenset, tuple[float, float]] = {}   # (hull excess, crease depth) of a group (groups recur)
     boxes = ndi.find_objects(regions)
+    outer = inside & ~ndi.binary_erosion(inside) if spacing_mm is not None else None
 
-    def group_excess(members: frozenset) -> float:
-        if members not in excess_of:
+    def group_shape(members: frozenset) -> tuple[float, float]:
+        if members not in shape_of:
             lo = [max(min(boxes[k - 1][a].start for k in members) - 1, 0) for a in range(3)]
             hi = [max(boxes[k - 1][a].stop for k in members) + 1 for a in range(3)]
-            crop = regions[tuple(slice(a, b) for a, b in zip(lo, hi))]
-            hull = _SurfaceHull(np.isin(crop, list(members)), np.asarray(spacing_mm, float), offset=lo)
-            excess_of[members] = hull.excess()
-        return excess_of[members]
+            box = tuple(slice(a, b) for a, b in zip(lo, hi))
+            hull = _SurfaceHull(np.isin(regions[box], list(members)), np.asarray(spacing_mm, float), offset=lo,
+                                outer=outer[box])
+            shape_of[members] = (hull.excess(), hull.crease_depth())
+        return shape_of[members]
 
     def waisted(i: int, j: int) -> bool:
         if spacing_mm is None:
@@ -700,8 +847,9 @@ def _merge_wide_necks(regions: np.ndarray, edt: np.ndarray, n: int, ratio: float
         roots = [find(k) for k in range(n + 1)]
         mi = frozenset(k for k in range(1, n + 1) if roots[k] == i)
         mj = frozenset(k for k in range(1, n + 1) if roots[k] == j)
-        e_i, e_j, e_u = (group_excess(m) for m in (mi, mj, mi | mj))
-        return e_u > max(e_i, e_j, 0.0) + concavity
+        (e_i, c_i), (e_j, c_j), (e_u, c_u) = (group_shape(m) for m in (mi, mj, mi | mj))
+        rise = crease_rise_vox * float(max(spacing_mm))
+        return e_u > max(e_i, e_j, 0.0) + concavity and c_u > max(c_i, c_j) + rise
 
     while True:
         best, best_pair = -1.0, None
