@@ -211,9 +211,23 @@ class FractureConfig:
 
 
 @dataclass
+class ResolutionClass:
+    """Ball resolution of the blocks up to a size (one entry of ``block_balls.resolution_by_size``)."""
+    d_max_mm: float | None = f(None, lo=0, lo_open=True, doc="blocks with D <= this (and above the "
+                                                             "previous class's bound) use this class")
+    rmax_over_D: float | None = f(None, lo=0, hi=0.5, lo_open=True,
+                                  doc="r_max / D of the blocks of the class")
+
+
+@dataclass
 class BlockBallsConfig:
     rmax_over_D: float = f(0.05, lo=0, hi=0.5, lo_open=True,
-                           doc="r_max = D/20 (paper: 10x smaller than the block radius)")
+                           doc="r_max = D/20 (paper: 10x smaller than the block radius); with "
+                               "resolution_by_size, the blocks above its last bound")
+    resolution_by_size: list[ResolutionClass] | None = f(
+        None, doc="resolution policy by block size: classes by increasing d_max_mm, each with its "
+                  "rmax_over_D (e.g. coarser small blocks); null or []: uniform rmax_over_D (the "
+                  "paper's D/20). Recorded in sample.json and spec.json (docs/pack.md §1)")
     rmin_over_rmax: float = f(0.4, lo=0, hi=1, lo_open=True,
                               doc="r_min / r_max (not in the paper; 0.4 lets the surface layer reach "
                                   "solid fraction 0.65, docs/pack.md)")
@@ -611,6 +625,20 @@ def _pair(key: str, v: list[float] | None, positive: bool = True) -> None:
         raise ConfigError(f"{key} = {v}: values must be > 0")
 
 
+def _check_resolution_classes(key: str, classes: list[ResolutionClass]) -> None:
+    """The classes of a resolution policy must be listed by strictly increasing ``d_max_mm``."""
+    for i, c in enumerate(classes):
+        for name in ("d_max_mm", "rmax_over_D"):
+            if getattr(c, name) is None:
+                raise ConfigError(f"{key}[{i}].{name}: missing; each class needs d_max_mm and "
+                                  "rmax_over_D (e.g. {d_max_mm: 20, rmax_over_D: 0.1})")
+    for i in range(1, len(classes)):
+        prev, cur = classes[i - 1].d_max_mm, classes[i].d_max_mm
+        if cur <= prev:
+            raise ConfigError(f"{key}[{i}].d_max_mm = {cur}: must be > {key}[{i - 1}].d_max_mm "
+                              f"({prev}); list the classes by increasing upper size")
+
+
 def _cross_check(obj: Any, prefix: str) -> None:
     """Checks that involve more than one field of a section."""
     p = (prefix + ".") if prefix else ""
@@ -625,6 +653,8 @@ def _cross_check(obj: Any, prefix: str) -> None:
                                   "Z Y X in mm, each > 0")
         if obj.median_size % 2 == 0:
             raise ConfigError(f"{p}median_size = {obj.median_size}: must be odd")
+    elif isinstance(obj, BlockBallsConfig):
+        _check_resolution_classes(p + "resolution_by_size", obj.resolution_by_size or [])
     elif isinstance(obj, GradationClass):
         if obj.d_min_mm >= obj.d_max_mm:
             raise ConfigError(f"{p}d_min_mm = {obj.d_min_mm}: must be < d_max_mm ({obj.d_max_mm})")

@@ -12,6 +12,8 @@ Public API, flat:
 - shapes: :class:`RadialShape`, :func:`sphere_shape`, :func:`ellipsoid_shape`,
   :func:`ellipsoid_radius`, :func:`shape_volume`
 - template: :func:`template_packing`, :class:`Template`
+- resolution policy (``block_balls.resolution_by_size``): :func:`block_rmax_over_D`,
+  :func:`policy_record` (the ``resolution_policy`` record of sample.json and spec.json)
 - assembly: :func:`place_blocks`, :class:`Placement`, :func:`soil_fill`, :func:`overlap_degree`
   (Eq. 20), :func:`porosity_curve`, :func:`choose_threshold`, :func:`union_porosity`,
   :func:`lens_volume`
@@ -24,6 +26,7 @@ from srmyade.pack.build import BlockSet, assemble_sample, build_block_models, bu
 from srmyade.pack.clumps import clump_mass_properties
 from srmyade.pack.placement import Placement, place_blocks
 from srmyade.pack.relax import RelaxResult, overlap_stats, relax_soil
+from srmyade.pack.resolution import block_rmax_over_D, policy_record
 from srmyade.pack.sample_io import load_sample, save_sample
 from srmyade.pack.shapes import (
                                  RadialShape,
@@ -45,7 +48,7 @@ __all__ = [
     "max_overlap_ratio", "clump_mass_properties", "balls_in_voids", "segments_cross_voids",
     "RadialShape", "sphere_shape", "ellipsoid_shape", "ellipsoid_radius", "shape_volume",
     "sphere_directions",
-    "template_packing", "Template",
+    "template_packing", "Template", "block_rmax_over_D", "policy_record",
     "place_blocks", "Placement", "soil_fill", "overlap_degree", "porosity_curve",
     "choose_threshold", "union_porosity", "lens_volume",
     "relax_soil", "RelaxResult", "overlap_stats", "relaxed_threshold", "PorosityUnreachable",

@@ -16,6 +16,7 @@ from srmyade.pack.placement import balls_outside_cylinder, place_blocks
 from srmyade.pack.plots import plot_sample
 from srmyade.pack.protocol import protocol_soil
 from srmyade.pack.relax import overlap_stats, relax_soil
+from srmyade.pack.resolution import block_rmax_over_D, calibrated_rmax_over_D, policy_record
 from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
 from srmyade.pack.shapes import RadialShape
 from srmyade.pack.soil import overlap_degree, porosity_curve, soil_fill, union_porosity
@@ -51,11 +52,11 @@ class BlockSet:
 
 
 def _block_job(args) -> BlockBalls:
-    coeffs, scale, frs, D, vol, p, ss = args
+    coeffs, scale, frs, D, vol, rmax_over_D, p, ss = args
     shape = RadialShape.from_sh(coeffs, scale)
     b = shape.r_max * 1.02
-    return block_balls(shape.contains, -np.full(3, b), np.full(3, b), r_max=p["rmax"] * D,
-                       r_min=p["rmin"] * p["rmax"] * D, porosity=p["porosity"], fractures=frs,
+    return block_balls(shape.contains, -np.full(3, b), np.full(3, b), r_max=rmax_over_D * D,
+                       r_min=p["rmin"] * rmax_over_D * D, porosity=p["porosity"], fractures=frs,
                        seed=ss, volume=vol, surface_tol=0.01 * D, max_overlap=p["max_overlap"],
                        bond_gap_over_r=p["gap"], void_rule=p["void_rule"])
 
@@ -68,8 +69,9 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
     generated : GeneratedSet
         Blocks (unit-volume SH shapes times ``block_scale`` metres) and fractures.
     bb_cfg : BlockBallsConfig
-        ``rmax_over_D``, ``rmin_over_rmax``, ``porosity``, ``bond_gap_over_r``,
-        ``max_overlap_over_r``, ``jobs``.
+        ``rmax_over_D``, ``resolution_by_size`` (each block's ``r_max / D`` is its size class's,
+        :func:`srmyade.pack.resolution.block_rmax_over_D`), ``rmin_over_rmax``, ``porosity``,
+        ``bond_gap_over_r``, ``max_overlap_over_r``, ``jobs``.
     seed : int, optional
         Root seed; block ``k`` uses child ``k`` of ``SeedSequence(seed)``.
 
@@ -80,7 +82,7 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
     K = int(generated.n_blocks)
     if K == 0:
         raise InputError("the generated set has no blocks; check generation.gradation")
-    p = {"rmax": bb_cfg.rmax_over_D, "rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
+    p = {"rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
          "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r,
          "void_rule": bb_cfg.fracture_void_rule}
     template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
@@ -92,8 +94,9 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
                          generated.frac_rotation[f]))
     D = np.asarray(generated.block_D_mm, float) * 1e-3
     vol = np.asarray(generated.block_volume_mm3, float) * 1e-9
+    res = block_rmax_over_D(generated.block_D_mm, bb_cfg)
     jobs_ = [(generated.block_coeffs[k], float(generated.block_scale[k]), fr_of[k], D[k], vol[k],
-              p, seeds[k]) for k in range(K)]
+              float(res[k]), p, seeds[k]) for k in range(K)]
     n_proc = max(1, int(jobs or bb_cfg.jobs))
     models: list[BlockBalls] = []
     with progress(total=K, desc="block ball models", unit="block") as bar:
@@ -417,6 +420,14 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
     return bal
 
 
+def _resolution_policy(cfg, arrays: dict) -> dict:
+    """The ``resolution_policy`` record of ``sample.json``; its calibration warnings are logged."""
+    rec = policy_record(cfg.block_balls, arrays, *calibrated_rmax_over_D(cfg.materials))
+    for w in rec["warnings"]:
+        _log.warning("%s", w)
+    return rec
+
+
 def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None = None) -> Path:
     """Build the S-RM sample of ``cfg`` from a generated block set.
 
@@ -573,6 +584,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
         "n_bonds_intact": int(len(arrays["bonds_intact"])),
         "variants": _variant_counts(arrays),
     }
+    info["resolution_policy"] = _resolution_policy(cfg, arrays)
     info["wall_time_s"] = {"block_models": t_blocks, "total": time.time() - t0}
     write_json(out / "sample.json", provenance(cfg, stage="build", seed=seed, counts=counts,
                                                **info))

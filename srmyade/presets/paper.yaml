@@ -88,6 +88,7 @@ block_balls:                # Section 3.3
   bond_gap_over_r: 0.05
   max_overlap_over_r: 0.01
   fracture_void_rule: volume  # centres inside the cuboid grown to remove its volume (docs/calibration.md)
+  resolution_by_size: null  # null/[]: uniform rmax_over_D (D/20); coarser size classes: docs/pack.md §1
   jobs: 2
 
 soil:                       # Section 4.2, Eq. 20, Fig. 13b

@@ -16,6 +16,7 @@ import numpy as np
 
 from srmyade.config import Config, materials_profile_label
 from srmyade.errors import InputError
+from srmyade.pack.resolution import calibrated_rmax_over_D, calibration_warnings
 from srmyade.provenance import provenance, write_json
 from srmyade.run.materials import yade_materials
 from srmyade.yade_scripts import srm_contract as contract
@@ -104,6 +105,27 @@ def sample_state(sample: Path) -> dict | None:
     return out
 
 
+def resolution_policy(sample: Path, cfg: Config) -> dict | None:
+    """The sample's block resolution policy (``sample.json["resolution_policy"]``, docs/pack.md
+    §1), its calibration warnings redone for the materials of ``cfg``; None when the sample.json
+    has no record (a hand-made sample or a build before issue 18: uniform ``rmax_over_D``)."""
+    meta = Path(sample).parent / "sample.json"
+    try:
+        rec = json.loads(meta.read_text()).get("resolution_policy")
+    except (OSError, ValueError):
+        return None
+    if rec is None:
+        return None
+    k_cal, source = calibrated_rmax_over_D(cfg.materials)
+    return dict(rec, calibration_rmax_over_D=k_cal,
+                warnings=calibration_warnings(rec["classes"], k_cal, source))
+
+
+def _warnings(policy: dict | None, extra: list[str]) -> list[str]:
+    """The spec's ``warnings``: the resolution policy's, then ``extra``."""
+    return list(policy["warnings"] if policy else []) + extra
+
+
 def _density_scaling(dst, balls: dict, variant: str, mats: dict) -> dict:
     """The ``density_scaling`` block of a DST spec: target time step = factor x the unscaled one
     (``timestep_safety`` x the P-wave critical time step of the variant's balls)."""
@@ -176,6 +198,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     balls, n_blocks = _load_variant(sample, variant)
     st = _sample_stats(balls, n_blocks)
     st["sample_state"] = sample_state(sample)
+    st["resolution_policy"] = resolution_policy(sample, cfg)
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
     mats = yade_materials(cfg.materials)
@@ -223,9 +246,11 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
         "sample_stats": st,
         "provenance": provenance(cfg, sample=str(sample.resolve())),
     }
-    if len(dampings) > 1:
-        spec["warnings"] = [f"materials have different dampings {sorted(dampings)}; YADE's "
-                            f"NewtonIntegrator has one: using {max(dampings)}"]
+    warnings = _warnings(st["resolution_policy"], [
+        f"materials have different dampings {sorted(dampings)}; YADE's NewtonIntegrator has "
+        f"one: using {max(dampings)}"] if len(dampings) > 1 else [])
+    if warnings:
+        spec["warnings"] = warnings
     contract.check_spec(spec)
     write_json(out / "spec.json", spec)
     return out
@@ -267,6 +292,7 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     _copy_scripts(out, SCRIPTS["ucs"])
     _copy_sample(sample, out)
     dst = cfg.dst
+    policy = resolution_policy(sample, cfg)
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
         "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials),
@@ -277,8 +303,11 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
                      "patch_interval_steps": dst.patch_interval_steps, "post_peak_drop": 0.5,
                      "post_peak_hold_strain": 0.005},
         "threads": threads or dst.threads,
-        "provenance": provenance(cfg, sample=str(sample.resolve())),
+        "provenance": provenance(cfg, sample=str(sample.resolve()), resolution_policy=policy),
     }
+    warnings = _warnings(policy, [])
+    if warnings:
+        spec["warnings"] = warnings
     contract.check_spec(spec)
     write_json(out / "spec.json", spec)
     return out
