@@ -127,7 +127,7 @@ def _build_library(cfg: Config, ct_dir: Path | None, out: Path):
 
 def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
                   scheduler: str | None = None, timeout_s: float | None = None,
-                  show_progress: bool = True) -> dict[str, dict]:
+                  show_progress: bool = True, mpi: int = 0) -> dict[str, dict]:
     """Run exported DST run directories in parallel; a failed run does not stop the others.
 
     Parameters
@@ -147,6 +147,10 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
     show_progress : bool
         Live progress (:class:`~srmyade.run.batch_progress.BatchProgress`): one line per run
         with shear displacement, τ now and ETA, plus the batch ETA; off with ``-q``.
+    mpi : int
+        MPI worker ranks of each run (``cfg.dst.mpi_ranks``; 0 = serial): every run is
+        ``mpiexec -n mpi+1 yade`` (:func:`srmyade.run.mpi.run_yade_mpi`), locally or on a Dask
+        worker; give such a batch ``jobs`` x (mpi + 1) cores.
 
     Returns
     -------
@@ -162,7 +166,7 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
             raise SrmyadeError("--scheduler needs dask distributed: pip install 'srmyade[cluster]'") from exc
         with Client(scheduler) as client:
             futures = client.map(_run_one, [str(d) for d in run_dirs], threads=threads,
-                                 timeout_s=timeout_s, show_progress=False, pure=False)
+                                 timeout_s=timeout_s, show_progress=False, mpi=mpi, pure=False)
             results = client.gather(futures)
     else:
         from srmyade.run.batch_progress import BatchProgress
@@ -172,7 +176,7 @@ def run_dst_batch(run_dirs: list[Path], *, jobs: int = 1, threads: int = 2,
                 name, d = item
                 bp.start(name)
                 res = _run_one(str(d), threads=threads, timeout_s=timeout_s, show_progress=False,
-                               on_progress=lambda f, msg: bp.update(name, f, msg))
+                               on_progress=lambda f, msg: bp.update(name, f, msg), mpi=mpi)
                 bp.finish(name, str(res.get("status", "?")))
                 return res
 
@@ -188,13 +192,14 @@ def _run_names(run_dirs: list[Path]) -> list[str]:
 
 
 def _run_one(run_dir: str, *, threads: int, timeout_s: float | None, show_progress: bool,
-             on_progress: Callable[[float, str], None] | None = None) -> dict:
-    """Run one directory; never raise (failures come back as a summary with the error)."""
-    from srmyade.run.yade_runner import run_yade
+             on_progress: Callable[[float, str], None] | None = None, mpi: int = 0) -> dict:
+    """Run one directory (serially, or on ``mpi`` MPI worker ranks); never raise (failures
+    come back as a summary with the error)."""
+    from srmyade.run.mpi import runner_for
 
     try:
-        return run_yade(run_dir, "run_dst.py", threads=threads, timeout_s=timeout_s,
-                        show_progress=show_progress, on_progress=on_progress)
+        return runner_for(mpi)(run_dir, "run_dst.py", threads=threads, timeout_s=timeout_s,
+                               show_progress=show_progress, on_progress=on_progress)
     except Exception as exc:  # reported per run; the batch goes on
         status = "diverged" if type(exc).__name__ == "DivergenceError" else "failed"
         return {"status": status, "error": str(exc), "run_dir": run_dir}
@@ -338,10 +343,11 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
         todo.sort(key=lambda d: json.loads((d / "spec.json").read_text())["normal_stress_pa"])
         n_jobs = jobs or cfg.dst.jobs
         echo(f"[runs] {len(todo)} direct shear run(s), {n_jobs} at a time"
-             + (f" on {scheduler}" if scheduler else ""))
+             + (f" on {scheduler}" if scheduler else "")
+             + (f", each on {cfg.dst.mpi_ranks} MPI worker ranks" if cfg.dst.mpi_ranks else ""))
         t0 = time.monotonic()
         results = run_dst_batch(todo, jobs=n_jobs, threads=cfg.dst.threads, scheduler=scheduler,
-                                timeout_s=cfg.dst.timeout_s)
+                                timeout_s=cfg.dst.timeout_s, mpi=cfg.dst.mpi_ranks)
         for name, res in results.items():
             entry = ledger.stages[f"runs/{name}"]
             entry["status"] = "run" if res.get("status") in ("ok", "stopped") else "failed"

@@ -56,3 +56,33 @@ def test_run_key_and_file_hash(tmp_path):
     h1 = file_hash(tmp_path / "a")
     (tmp_path / "a").write_bytes(b"abd")
     assert file_hash(tmp_path / "a") != h1
+
+
+MPI_SCRIPT = '''
+import json
+from mpi4py import MPI
+comm = MPI.COMM_WORLD
+ranks = comm.gather(comm.rank, root=0)
+if comm.rank == 0:
+    json.dump({"status": "ok", "ranks": comm.size, "seen": ranks}, open("summary.json", "w"))
+'''
+
+
+@pytest.mark.yade
+def test_batch_with_mpi_runs_each_directory_under_mpiexec(tmp_path):
+    """``dst.mpi_ranks`` in a batch: every run directory is one ``mpiexec -n N+1 yade`` job."""
+    from srmyade.errors import YadeNotFound
+    from srmyade.run.mpi import check_mpi
+    from srmyade.run.yade_runner import find_yade
+    try:
+        check_mpi(find_yade())
+    except YadeNotFound:
+        pytest.skip("MPI missing: apt-get install python3-mpi4py openmpi-bin")
+    dirs = _make_runs(tmp_path, 2)
+    for d in dirs:
+        (d / "run_dst.py").write_text(MPI_SCRIPT)
+    res = run_dst_batch(dirs, jobs=1, threads=1, show_progress=False, timeout_s=300, mpi=2)
+    for name, d in zip(("run0", "run1"), dirs):
+        assert res[name]["status"] == "ok" and res[name]["ranks"] == 3
+        assert sorted(res[name]["seen"]) == [0, 1, 2]
+        assert (d / "mpiyade.sh").is_file()

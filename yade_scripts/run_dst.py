@@ -334,17 +334,17 @@ class Controls:
         self.patcher = (sc.ContactPatcher(spec, owner_body, radius_body, block_mat)
                         if self.has_soil and has_block else None)
         self.tracker = None
+        law = spec["materials"]["bond_law"]  # the same criterion (with its moment terms) serial or MPI
         if st.bond_pairs and WORLD.active:  # each rank follows the bonds of its own blocks
             self.tracker = sc.BondTracker([p for p in st.bond_pairs if WORLD.owns(p[0])],
-                                          owner_body)
+                                          owner_body, law=law)
         elif st.bond_pairs:
             if resumed and st.tracker:
                 self.tracker = sc.BondTracker.restore(
                     st.bond_pairs, st.tracker["alive"], st.tracker["counts"], owner_body,
-                    law=spec["materials"]["bond_law"], n_moment=st.tracker.get("moment_breaks", 0))
+                    law=law, n_moment=st.tracker.get("moment_breaks", 0))
             else:
-                self.tracker = sc.BondTracker(st.bond_pairs, owner_body,
-                                              law=spec["materials"]["bond_law"])
+                self.tracker = sc.BondTracker(st.bond_pairs, owner_body, law=law)
         if WORLD.is_root:
             self.ts = sc.CsvRecorder(os.path.join(RUN_DIR, "timeseries.csv"), TS_COLUMNS,
                                      keep_rows=st.ts_rows if resumed else None)
@@ -507,11 +507,11 @@ def band_shear_rate(st):
             s = O.bodies[bid].state
             rows.append((s.pos[2], s.vel[0]))
     rows = WORLD.gather(rows)
+    z_top = plate_z(st)  # a collective under MPI: every rank calls it, before any rank returns
     if not WORLD.is_root or not rows:
         return 0.0, float("nan")
     zv = np.asarray(rows, float)
-    return sc.contract.shear_rate_profile(zv[:, 0], zv[:, 1], st.box["z0"], plate_z(st),
-                                          st.d_mean)
+    return sc.contract.shear_rate_profile(zv[:, 0], zv[:, 1], st.box["z0"], z_top, st.d_mean)
 
 
 def record(spec, st, c, d, v):

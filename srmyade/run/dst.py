@@ -8,18 +8,10 @@ from srmyade.errors import InputError
 from srmyade.progress import get_logger
 from srmyade.run.estimate import estimate_run, format_estimate, format_paper_scale
 from srmyade.run.export import export_dst, export_ucs, read_spec
+from srmyade.run.mpi import runner_for as _runner
 
 __all__ = ["run_dst", "resume_dst", "run_ucs"]
 _log = get_logger("run")
-
-
-def _runner(mpi: int | None = None):
-    """``run_yade``, or with ``mpi`` worker ranks the ``mpiexec`` launcher (run/mpi.py)."""
-    if mpi:
-        from srmyade.run.mpi import run_yade_mpi
-        return lambda run_dir, script, **kw: run_yade_mpi(run_dir, int(mpi), **kw)
-    from srmyade.run.yade_runner import run_yade  # subprocess, log, progress, timeout
-    return run_yade
 
 
 def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal_stress_kpa: float,

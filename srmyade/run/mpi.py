@@ -17,7 +17,7 @@ from pathlib import Path
 
 from srmyade.errors import YadeNotFound
 
-__all__ = ["check_mpi", "mpi_env", "write_launcher", "run_yade_mpi", "MPI_PACKAGES"]
+__all__ = ["check_mpi", "mpi_env", "write_launcher", "run_yade_mpi", "runner_for", "MPI_PACKAGES"]
 
 MPI_PACKAGES = "python3-mpi4py openmpi-bin"
 _ENV_LOCK = threading.Lock()
@@ -52,8 +52,10 @@ def check_mpi(yade_exe: str) -> str:
 
 def mpi_env() -> dict:
     """Environment Debian's OpenMPI needs: as root it refuses to start without the two
-    ``OMPI_ALLOW_RUN_AS_ROOT*`` variables."""
-    env = {"OMPI_MCA_rmaps_base_oversubscribe": "1"}
+    ``OMPI_ALLOW_RUN_AS_ROOT*`` variables. A rank waiting in a barrier yields its core
+    (``mpi_yield_when_idle``) instead of spinning on it: with more processes than cores (a
+    laptop, this machine) a spinning rank steals the time of the rank everyone waits for."""
+    env = {"OMPI_MCA_rmaps_base_oversubscribe": "1", "OMPI_MCA_mpi_yield_when_idle": "1"}
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     return env
@@ -107,3 +109,18 @@ def run_yade_mpi(run_dir: str | Path, ranks: int, **kwargs) -> dict:
                 os.environ.pop("SRMYADE_YADE", None)
             else:
                 os.environ["SRMYADE_YADE"] = old
+
+
+def runner_for(mpi: int | None = None):
+    """The runner of one DST: ``run_yade`` (serial / OpenMP), or with ``mpi`` worker ranks the
+    ``mpiexec`` launcher :func:`run_yade_mpi`. Both take ``(run_dir, script, **kwargs)``.
+
+    Parameters
+    ----------
+    mpi : int, optional
+        Worker ranks; ``0``/``None`` = serial.
+    """
+    if mpi:
+        return lambda run_dir, script, **kw: run_yade_mpi(run_dir, int(mpi), **kw)
+    from srmyade.run.yade_runner import run_yade  # subprocess, log, progress, timeout
+    return run_yade
