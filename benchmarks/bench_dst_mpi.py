@@ -24,12 +24,11 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_dst_mpi import _cfg  # the test's configuration (one source)
+from test_dst_mpi import _cfg, make_sample  # the test's scene and configuration (one source)
 
 from srmyade.run import run_dst
-from srmyade.run.synthetic import make_test_sample
 
-PAPER = {"balls": 150000, "diameter_m": 0.56, "height_m": 0.4, "ball_d_m": 0.0098}
+PAPER = {"balls": 5500000, "diameter_m": 0.56, "height_m": 0.4, "ball_d_m": 0.0098}
 
 
 def face_balls(box: dict, packing: float = 0.6) -> int:
@@ -51,9 +50,7 @@ def main() -> int:
     base = Path(a.out)
     sample = base / "sample"
     if not (sample / "sample.npz").exists():
-        make_test_sample(sample, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025),
-                         blocks=[((-0.012, 0.0, 0.02), 0.009), ((0.012, 0.0, 0.02), 0.009)],
-                         block_ball_radius=0.002, fracture=True, seed=3)
+        make_sample(sample)
     rows = []
     for n in a.ranks:
         t0 = time.time()

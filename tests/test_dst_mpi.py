@@ -1,8 +1,15 @@
 """One DST over 3 MPI worker ranks (YADE's ``yade.mpy``) against the serial script, same sample.
 
-Demo-scale ``fractured`` scene (836 balls: two bonded blocks with a fracture in soil, the demo's
-inertial number, no density scaling, weak bonds); 4 processes oversubscribed on 2 cores. The
-MPI run costs ~7x the serial one here (mpy's per-step PyRunners and barriers on 2 shared cores).
+Demo-scale ``fractured`` scene (982 balls: two bonded blocks of 1.5 mm balls with a fracture, in
+soil; 490 bonds of 0.15 MPa; the demo's inertial number, no density scaling); 4 processes
+oversubscribed on 2 cores. The scene's own chaos, measured on two serial runs whose normal stress
+differs by 1e-9: peaks 45.83 / 45.49 kPa (0.7 %), 151 / 143 cracks (5 %) (docs/benchmarks.md,
+*MPI*). Smaller scenes were too chaotic for a 10 % crack count: 98 bonds of 0.1 MPa broke 93 in
+the consolidation and the serial peak moved 4.6 % between ``-j1`` and ``-j2``; at 0.15 MPa the
+53 cracks of 98 bonds moved 52 -> 58 with one post-peak cascade.
+
+``test_mpi_short_shear_follows_the_serial_run`` (1 mm of shear, 2 workers, the 836-ball variant)
+runs in every CI; the full acceptance test is gated (``SRMYADE_MPI_ACCEPTANCE=1``, ≈ 6.5 min here).
 """
 from __future__ import annotations
 
@@ -31,27 +38,33 @@ def _has_mpi() -> bool:
     return True
 
 
+def make_sample(path, block_ball_radius: float = 0.0015):
+    """The acceptance scene: a 60 x 40 mm box of soil (r 2.4-2.5 mm) with two fractured blocks of
+    FCC balls (r 1.5 mm: 982 balls, 490 bonds; r 2 mm: 836 balls, 98 bonds)."""
+    make_test_sample(path, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025),
+                     blocks=[((-0.012, 0.0, 0.02), 0.009), ((0.012, 0.0, 0.02), 0.009)],
+                     block_ball_radius=block_ball_radius, fracture=True, seed=3)
+    return path
+
+
 def _cfg():
-    # weak bonds (0.1 MPa, as tests/test_dst_yade.py) so that the blocks crack; 3 mm of shear:
-    # the peak (~2.3 mm) is a real peak, not the end value
+    # bonds of 0.15 MPa: the blocks crack in the shear (not all at once in the consolidation, as at
+    # 0.1 MPa); 3 mm of shear: the peak (~2.5 mm) is a real peak, not the end value
     return load_config("demo", overrides={
         "dst": {"density_scaling": False, "shear_strain": 0.05, "record_interval_mm": 0.25,
                 "rotation_snapshots_mm": [1.5]},
-        "materials": {"block": {"bond_tensile_mpa": 0.1, "bond_shear_mpa": 0.1}}})
+        "materials": {"block": {"bond_tensile_mpa": 0.15, "bond_shear_mpa": 0.15}}})
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     if not os.environ.get("SRMYADE_MPI_ACCEPTANCE"):
-        pytest.skip("issue 19 acceptance test, about 8 min on 2 cores and not passing yet (docs/yade.md, "
-                    "MPI): SRMYADE_MPI_ACCEPTANCE=1 python -m pytest tests/test_dst_mpi.py")
+        pytest.skip("issue 19 acceptance test, about 4-8 min on 2 cores (docs/yade.md, MPI): "
+                    "SRMYADE_MPI_ACCEPTANCE=1 python -m pytest tests/test_dst_mpi.py")
     if not _has_mpi():
         pytest.skip("MPI missing: apt-get install python3-mpi4py openmpi-bin")
     base = tmp_path_factory.mktemp("dst_mpi")
-    sample = base / "sample"
-    make_test_sample(sample, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025),
-                     blocks=[((-0.012, 0.0, 0.02), 0.009), ((0.012, 0.0, 0.02), 0.009)],
-                     block_ball_radius=0.002, fracture=True, seed=3)
+    sample = make_sample(base / "sample")
     out = {}
     for name, mpi in (("serial", 0), ("mpi3", 3)):
         run_dir, summ = run_dst(sample, base / name, variant="fractured", normal_stress_kpa=100.0,
@@ -85,6 +98,46 @@ def test_mpi_matches_serial(runs):
     rot_m = pd.read_csv(run_dir / "rotations" / "rot_0001.50mm.csv")
     assert abs(len(rot_m) - len(rot_s)) <= 0.02 * len(rot_s)
     assert 0 < m["mpi"]["comm_share"] < 1
+
+
+@pytest.fixture(scope="module")
+def short_runs(tmp_path_factory):
+    """The acceptance scene sheared 1 mm, serial and on 2 worker ranks: run in every CI."""
+    if not _has_mpi():
+        pytest.skip("MPI missing: apt-get install python3-mpi4py openmpi-bin")
+    base = tmp_path_factory.mktemp("dst_mpi_short")
+    sample = make_sample(base / "sample", block_ball_radius=0.002)
+    cfg = load_config("demo", overrides={
+        "dst": {"density_scaling": False, "shear_strain": 1.0 / 60.0, "record_interval_mm": 0.25},
+        "materials": {"block": {"bond_tensile_mpa": 0.15, "bond_shear_mpa": 0.15}}})
+    out = {}
+    for name, mpi in (("serial", 0), ("mpi2", 2)):
+        run_dir, summ = run_dst(sample, base / name, variant="fractured", normal_stress_kpa=100.0,
+                                cfg=cfg, threads=1, show_progress=False, mpi=mpi)
+        out[name] = (run_dir, summ, pd.read_csv(run_dir / "timeseries.csv"),
+                     pd.read_csv(run_dir / "cracks.csv"))
+    return out
+
+
+def test_mpi_short_shear_follows_the_serial_run(short_runs):
+    """Before the trajectories part (the first mm), MPI = serial record by record: the bond
+    criterion (with its moment terms) is the serial one, every collective is reached by every
+    rank (a rank skipping one hangs the run), no body is lost and rank 0 records once."""
+    _, s, ts_s, cr_s = short_runs["serial"]
+    run_dir, m, ts_m, cr_m = short_runs["mpi2"]
+    assert s["status"] == m["status"] == "ok"
+    assert m["mpi"]["workers"] == 2 and m["mpi"]["n_balls_end"] == s["n_balls"]
+    assert len(ts_m) == len(ts_s) >= 5
+    # the consolidation breaks bonds (weak bonds, moment terms): the same ones, serial or MPI
+    cons_s = cr_s[cr_s.phase == "consolidation"]
+    cons_m = cr_m[cr_m.phase == "consolidation"]
+    assert len(cons_s) > 5 and len(cons_m) == len(cons_s)
+    assert m["cracks_by_moment"] > 0 and abs(m["cracks_by_moment"] - s["cracks_by_moment"]) <= 1
+    assert len(cr_m) == m["cracks_tensile"] + m["cracks_shear"]
+    tau_s, tau_m = ts_s.shear_stress_kpa.to_numpy(), ts_m.shear_stress_kpa.to_numpy()
+    shear = ts_s.shear_disp_mm.to_numpy() > 0
+    assert np.all(np.abs(tau_m[shear] - tau_s[shear]) <= 0.03 * np.abs(tau_s[shear]) + 0.5)
+    assert np.all(np.isfinite(ts_m.inertial_number_band.to_numpy()[shear]))
 
 
 def test_mpi_missing_names_packages(tmp_path, monkeypatch):
