@@ -84,10 +84,22 @@ def paper_scale_estimate(*, threads: int = 2, n_balls: int = 78000, soil_r_min: 
             "wall_time_s": n_balls * steps / _throughput(threads), "threads": threads}
 
 
+# the paper's S-RM sample (docs/benchmarks.md, pack): 4085 blocks x ~1330 balls at r_max = D/20,
+# + ~0.13 M soil balls; its smallest balls are those of the 10 mm blocks, 0.4 x 0.5 mm
+PAPER_SRM_BALLS = 5_500_000
+PAPER_BLOCK_R_MIN = 0.4 * 0.05 * 0.010
+
+
+def _human(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds < 48 * 3600 else f"{seconds / 86400:.0f} days"
+
+
 def format_paper_scale(threads: int = 2) -> str:
-    """One line: the paper-scale soil and S-RM DST cost on this many threads (extrapolated)."""
+    """One line: the paper-scale soil and S-RM DST cost on this many threads (extrapolated from
+    the paper sample's ball count and smallest ball, unscaled time step)."""
     s = paper_scale_estimate(threads=threads)
-    b = paper_scale_estimate(threads=threads, n_balls=150000, block_r_min=0.0012)
+    b = paper_scale_estimate(threads=threads, n_balls=PAPER_SRM_BALLS, block_r_min=PAPER_BLOCK_R_MIN)
     return (f"paper scale (extrapolated): soil DST {s['n_balls']} balls ~{s['steps']:.2g} steps "
-            f"~{s['wall_time_s'] / 3600:.1f} h; S-RM DST ~{b['n_balls']} balls (block r_min 1.2 mm) "
-            f"~{b['steps']:.2g} steps ~{b['wall_time_s'] / 3600:.0f} h on {threads} thread(s)")
+            f"~{_human(s['wall_time_s'])}; S-RM DST ~{b['n_balls'] / 1e6:.1f} M balls (4085 blocks "
+            f"at D/20, block r_min {1e3 * PAPER_BLOCK_R_MIN:.1f} mm, dt {b['timestep_s']:.2g} s) "
+            f"~{b['steps']:.2g} steps ~{_human(b['wall_time_s'])} on {threads} thread(s)")
