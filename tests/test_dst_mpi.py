@@ -1,6 +1,6 @@
 """One DST over 3 MPI worker ranks (YADE's ``yade.mpy``) against the serial script, same sample.
 
-Demo-scale ``fractured`` scene (982 balls: two bonded blocks of 1.5 mm balls with a fracture, in
+Demo-scale ``fractured`` scene (940 balls: two bonded blocks of 1.5 mm balls with a fracture, in
 soil; 490 bonds of 0.15 MPa; the demo's inertial number, no density scaling); 4 processes
 oversubscribed on 2 cores. The scene's own chaos, measured on two serial runs whose normal stress
 differs by 1e-9: peaks 45.83 / 45.49 kPa (0.7 %), 151 / 143 cracks (5 %) (docs/benchmarks.md,
