@@ -432,6 +432,13 @@ class CalibrateSoilConfig:
     rolling_range: list[float] = f([0.0, 0.3], doc="soil rolling-resistance coefficients it may try")
     initial_step: list[float] = f([0.15, 0.05],
                                   doc="first finite-difference steps in friction and rolling")
+    second_parameter: str = f("rolling", doc="tuned with the friction: rolling (the rolling-"
+                              "resistance coefficient) or young_mpa (the soil contact modulus E*, "
+                              "docs/calibration.md: it moves c against phi)")
+    young_range_mpa: list[float] = f([5.0, 100.0], doc="soil moduli E* (MPa) it may try "
+                                     "(second_parameter young_mpa)")
+    young_step_mpa: float = f(5.0, lo=0, lo_open=True,
+                              doc="first finite-difference step in E* (MPa)")
     trust_radius: float = f(0.5, lo=0, hi=1, lo_open=True,
                             doc="largest step per iteration, fraction of each parameter range")
     max_evaluations: int = f(8, lo=1, doc="parameter sets evaluated at most (each = one envelope)")
@@ -696,6 +703,10 @@ def _cross_check(obj: Any, prefix: str) -> None:
         _pair(p + "rolling_range", obj.rolling_range, positive=False)
         if min(obj.friction_range + obj.rolling_range) < 0:
             raise ConfigError(f"{p}friction_range / rolling_range: coefficients must be >= 0")
+        if obj.second_parameter not in ("rolling", "young_mpa"):
+            raise ConfigError(f"{p}second_parameter = {obj.second_parameter!r}: must be rolling "
+                              "or young_mpa")
+        _pair(p + "young_range_mpa", obj.young_range_mpa, positive=True)
         if len(obj.initial_step) != 2 or min(obj.initial_step) <= 0:
             raise ConfigError(f"{p}initial_step = {obj.initial_step}: must be two steps > 0 "
                               "[friction, rolling]")

@@ -190,3 +190,73 @@ def test_soil_dst_on_a_soil_only_sample(tmp_path):
     again = cal.run_soil_dst(sdir, tmp_path / "run", rcfg, 500.0)  # read back, not re-run
     assert time.time() - t0 < 5 and "returncode" not in again
     assert again["peak_shear_stress_kpa"] == s["peak_shear_stress_kpa"]
+
+
+def stiff(x):
+    """c falls and phi rises with the modulus (as measured: E* 10 -> 30 MPa moved c -8 kPa,
+    phi +6.5 deg at friction 0.41); friction raises both."""
+    f, E = x
+    return 33.0 + 27.0 * (f - 0.4) - 0.4 * (E - 10.0), 28.3 + 11.6 * (f - 0.4) + 0.33 * (E - 10.0)
+
+
+class FakeStiffDST(FakeDST):
+    def __call__(self, sample_dir, run_dir, cfg, sigma):
+        s = cfg.materials.soil
+        self.calls.append((s.friction, s.rolling, s.young_mpa, sigma))
+        c, phi = self.fun((s.friction, s.young_mpa))
+        return {"status": "ok", "peak_shear_stress_kpa": c + sigma * math.tan(math.radians(phi)),
+                "shear_disp_at_peak_mm": 5.0, "peak_at_end": False}
+
+
+def test_calibrate_friction_and_modulus(tmp_path):
+    """``second_parameter: young_mpa``: the tuner moves friction and E* (rolling kept), the
+    modulus is in every row, the run directories and the calibrated soil section."""
+    cfg = _cfg(second_parameter="young_mpa", young_range_mpa=[5.0, 60.0], quick_max_evaluations=6)
+    cfg.materials.soil.friction, cfg.materials.soil.rolling = 0.4, 0.0
+    fake = FakeStiffDST(stiff)
+    s = calibrate_soil(cfg, tmp_path, quick=True, runner=fake)
+    # the exact optimum of the linear response: 27 df - 0.4 dE = -12.2, 11.6 df + 0.33 dE = 1.3
+    A = np.array([[27.0, -0.4], [11.6, 0.33]])
+    df, dE = np.linalg.solve(A, [20.8 - 33.0, 29.6 - 28.3])
+    assert s["converged"] and s["tuned"] == ["friction", "young_mpa"]
+    assert s["achieved"]["friction"] == pytest.approx(0.4 + df, abs=1e-6)
+    assert s["achieved"]["young_mpa"] == pytest.approx(10.0 + dE, abs=1e-4)
+    assert s["achieved"]["rolling"] == 0.0 and {c[1] for c in fake.calls} == {0.0}
+    assert s["evaluations"][1]["young_mpa"] == pytest.approx(10.0)       # fd in friction
+    assert s["evaluations"][2]["young_mpa"] == pytest.approx(15.0)       # fd in E*: young_step_mpa
+    rows = read_evaluations(tmp_path / "evaluations.csv")
+    assert {round(r["young_mpa"], 6) for r in rows} == {round(c[2], 6) for c in fake.calls}
+    assert all("_E" in r["run_dir"] for r in rows)
+    doc = yaml.safe_load((tmp_path / "soil_calibration.yaml").read_text())
+    assert doc["soil"]["young_mpa"] == pytest.approx(10.0 + dE, abs=1e-4)
+    assert doc["calibration"]["tuned"] == ["friction", "young_mpa"]
+    assert s["bounds"]["young_mpa"] == [5.0, 60.0]
+
+
+def test_an_older_evaluations_file_resumes_and_gains_the_modulus_column(tmp_path):
+    """A cache written before ``young_mpa`` existed is read as the config's modulus, not re-run,
+    and rewritten with the new column when the next row is appended."""
+    first = FakeDST()
+    calibrate_soil(_cfg(), tmp_path, quick=True, runner=first)
+    path = tmp_path / "evaluations.csv"
+    with path.open() as fh:
+        old = list(csv.DictReader(fh))
+    cols = [c for c in EVAL_COLUMNS if c != "young_mpa"]
+    with path.open("w", newline="") as fh:  # the old layout, minus the last 3 DSTs
+        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(old[:-3])
+    again = FakeDST()
+    calibrate_soil(_cfg(), tmp_path, quick=True, runner=again)
+    assert again.calls == first.calls[-3:]
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0].keys()) == EVAL_COLUMNS and len(rows) == len(old)
+    assert {float(r["young_mpa"]) for r in rows} == {10.0}
+
+
+def test_second_parameter_is_checked():
+    from srmyade.config import ConfigError
+
+    with pytest.raises(ConfigError, match="second_parameter = 'modulus': must be rolling or young_mpa"):
+        _cfg(second_parameter="modulus")

@@ -160,8 +160,7 @@ def test_paper_scale_estimate_numbers():
 def test_paper_scale_srm_estimate_counts_the_paper_sample():
     """The printed S-RM projection is the paper sample's (5.5 M balls, 0.2 mm balls in its 10 mm
     blocks at D/20), not a 1.5e5-ball guess: dt = 0.5 r_min sqrt(rho / E)."""
-    from srmyade.run.estimate import (PAPER_BLOCK_R_MIN, PAPER_SRM_BALLS, format_paper_scale,
-                                      paper_scale_estimate)
+    from srmyade.run.estimate import PAPER_BLOCK_R_MIN, PAPER_SRM_BALLS, format_paper_scale, paper_scale_estimate
 
     assert PAPER_SRM_BALLS == 5_500_000 and PAPER_BLOCK_R_MIN == pytest.approx(2e-4)
     e = paper_scale_estimate(threads=2, n_balls=PAPER_SRM_BALLS, block_r_min=PAPER_BLOCK_R_MIN)

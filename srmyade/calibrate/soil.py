@@ -41,7 +41,9 @@ __all__ = ["EVAL_COLUMNS", "tune", "calibration_plan", "soil_sample", "evaluate_
 _log = get_logger("calibrate.soil")
 
 EVAL_COLUMNS = ("friction", "rolling", "box_diameter_mm", "normal_stress_kpa", "peak_kpa",
-                "disp_at_peak_mm", "seed", "wall_s", "peak_at_end", "status", "run_dir")
+                "disp_at_peak_mm", "seed", "wall_s", "peak_at_end", "status", "run_dir",
+                "young_mpa")
+SECOND_PARAMETERS = ("rolling", "young_mpa")  # tuned with the friction (calibrate_soil.second_parameter)
 _KEY_DIGITS = 6
 Runner = Callable[[Path, Path, object, float], dict]
 
@@ -193,9 +195,10 @@ def calibration_plan(cfg, *, quick: bool = False) -> dict:
     -------
     dict
         ``box_diameter_mm``, ``height_mm``, ``normal_stresses_kpa``, ``seeds``,
-        ``max_evaluations``, ``bounds`` ((friction lo, hi), (rolling lo, hi)), ``start``
-        (``materials.soil`` friction and rolling, clipped), ``step``, ``target``, ``tol``,
-        ``quick``, ``workers``.
+        ``max_evaluations``, ``parameters`` (``("friction", second)``, the second being
+        ``calibrate_soil.second_parameter``: ``rolling`` or ``young_mpa``), ``bounds``
+        ((friction lo, hi), (second lo, hi)), ``start`` (``materials.soil``'s values, clipped),
+        ``step``, ``target``, ``tol``, ``quick``, ``workers``.
     """
     c = cfg.calibrate_soil
     D = c.quick_box_diameter_mm if quick else c.box_diameter_mm
@@ -205,24 +208,27 @@ def calibration_plan(cfg, *, quick: bool = False) -> dict:
         raise InputError(f"the soil calibration needs >= 3 different normal stresses for c and phi "
                          f"with confidence intervals, got {stresses}; set dst.normal_stresses_kpa "
                          "(or calibrate_soil.quick_normal_stresses_kpa)")
-    bounds = (tuple(c.friction_range), tuple(c.rolling_range))
+    second = c.second_parameter
+    young = second == "young_mpa"
+    bounds = (tuple(c.friction_range), tuple(c.young_range_mpa if young else c.rolling_range))
     s = cfg.materials.soil
     start = (min(max(s.friction, bounds[0][0]), bounds[0][1]),
-             min(max(s.rolling, bounds[1][0]), bounds[1][1]))
+             min(max(s.young_mpa if young else s.rolling, bounds[1][0]), bounds[1][1]))
+    step = (c.initial_step[0], c.young_step_mpa if young else c.initial_step[1])
     return {"quick": bool(quick), "box_diameter_mm": float(D),
             "height_mm": round(float(D) * c.height_over_diameter, 3),
             "box_diameters": float(D) / d_ball,
             "normal_stresses_kpa": [float(v) for v in stresses],
             "seeds": [int(v) for v in (c.seeds[:1] if quick else c.seeds)],
             "max_evaluations": int(c.quick_max_evaluations if quick else c.max_evaluations),
-            "bounds": bounds, "start": start, "step": tuple(c.initial_step),
+            "parameters": ("friction", second), "bounds": bounds, "start": start, "step": step,
             "trust_radius": c.trust_radius, "workers": int(c.workers),
             "target": (cfg.paper.soil_lab_cohesion_kpa, cfg.paper.soil_lab_friction_deg),
             "tol": (c.cohesion_tol_kpa, c.friction_tol_deg)}
 
 
 def _box_cfg(cfg, diameter_mm: float, height_mm: float, friction: float | None = None,
-             rolling: float | None = None):
+             rolling: float | None = None, young_mpa: float | None = None):
     """A copy of ``cfg`` for a soil-only box (``sample.kind: soil``) and given soil coefficients."""
     out = copy.deepcopy(cfg)
     out.sample.kind = "soil"
@@ -234,6 +240,8 @@ def _box_cfg(cfg, diameter_mm: float, height_mm: float, friction: float | None =
         out.materials.soil.friction = float(friction)
     if rolling is not None:
         out.materials.soil.rolling = float(rolling)
+    if young_mpa is not None:
+        out.materials.soil.young_mpa = float(young_mpa)
     return out
 
 
@@ -274,9 +282,10 @@ def run_soil_dst(sample_dir: Path, run_dir: Path, cfg, normal_stress_kpa: float)
                     show_progress=False)
 
 
-def _key(friction, rolling, box_mm, stress, seed) -> tuple:
+def _key(friction, rolling, young_mpa, box_mm, stress, seed) -> tuple:
     return (round(float(friction), _KEY_DIGITS), round(float(rolling), _KEY_DIGITS),
-            round(float(box_mm), 3), round(float(stress), 3), int(seed))
+            round(float(young_mpa), _KEY_DIGITS), round(float(box_mm), 3), round(float(stress), 3),
+            int(seed))
 
 
 def read_evaluations(path: str | Path) -> list[dict]:
@@ -290,7 +299,9 @@ def read_evaluations(path: str | Path) -> list[dict]:
             try:
                 rows.append({**r, **{k: float(r[k]) for k in EVAL_COLUMNS[:8]},
                              "seed": int(float(r["seed"])),
-                             "peak_at_end": str(r.get("peak_at_end")).lower() == "true"})
+                             "peak_at_end": str(r.get("peak_at_end")).lower() == "true",
+                             # files written before the modulus could be tuned have no young_mpa
+                             "young_mpa": float(r["young_mpa"]) if r.get("young_mpa") else None})
             except (KeyError, ValueError):
                 raise InputError(f"{p}: row {len(rows) + 1} is not an evaluation row (columns "
                                  f"{', '.join(EVAL_COLUMNS)}); delete the file to start again") from None
@@ -299,6 +310,17 @@ def read_evaluations(path: str | Path) -> list[dict]:
 
 def _append_row(path: Path, row: dict) -> None:
     new = not path.is_file()
+    if not new:
+        with path.open(newline="") as fh:
+            header = next(csv.reader(fh), [])
+        if tuple(header) != EVAL_COLUMNS:  # an older file: rewrite it with today's columns
+            old = read_evaluations(path)
+            with path.open("w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(EVAL_COLUMNS))
+                w.writeheader()
+                for r in old:
+                    w.writerow({k: (row["young_mpa"] if k == "young_mpa" and r.get(k) is None
+                                    else r.get(k)) for k in EVAL_COLUMNS})
     with path.open("a", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(EVAL_COLUMNS))
         if new:
@@ -307,33 +329,40 @@ def _append_row(path: Path, row: dict) -> None:
 
 
 def evaluate_envelope(cfg, out_dir: str | Path, friction: float, rolling: float, plan: dict, *,
-                      runner: Runner | None = None, bar=None) -> dict:
-    """The DSTs of one (friction, rolling) on the plan's samples and the Mohr-Coulomb fit.
+                      young_mpa: float | None = None, runner: Runner | None = None,
+                      bar=None) -> dict:
+    """The DSTs of one (friction, rolling[, young_mpa]) on the plan's samples and the
+    Mohr-Coulomb fit.
 
     DSTs already in ``out_dir/evaluations.csv`` are not run again; new ones are appended as
-    they finish (run directories ``out_dir/runs/f<friction>_r<rolling>/d<D>mm_s<seed>/soil_<σ>kpa``).
+    they finish (run directories ``out_dir/runs/f<friction>_r<rolling>[_E<young>]/d<D>mm_s<seed>/
+    soil_<σ>kpa``; ``_E`` when the modulus is given, i.e. tuned). ``young_mpa`` None =
+    ``materials.soil.young_mpa``.
 
     Returns
     -------
     dict
-        ``friction``, ``rolling``, ``rows`` (the DSTs), ``fit`` (:func:`fit_mohr_coulomb` of
+        ``friction``, ``rolling``, ``young_mpa``, ``rows`` (the DSTs), ``fit`` (:func:`fit_mohr_coulomb` of
         every peak), ``n_peak_at_end`` (DSTs whose maximum is at the end of the test: τ was still
         rising, so that value is a lower bound of the peak), ``run_dirs``.
     """
     runner = runner or run_soil_dst
     out = Path(out_dir)
     csv_path = out / "evaluations.csv"
-    done = {_key(r["friction"], r["rolling"], r["box_diameter_mm"], r["normal_stress_kpa"],
-                 r["seed"]): r for r in read_evaluations(csv_path)}
+    E0 = float(cfg.materials.soil.young_mpa)
+    E = E0 if young_mpa is None else float(young_mpa)
+    done = {_key(r["friction"], r["rolling"], E0 if r["young_mpa"] is None else r["young_mpa"],
+                 r["box_diameter_mm"], r["normal_stress_kpa"], r["seed"]): r
+            for r in read_evaluations(csv_path)}
     D, H = plan["box_diameter_mm"], plan["height_mm"]
-    ecfg = _box_cfg(cfg, D, H, friction, rolling)
+    ecfg = _box_cfg(cfg, D, H, friction, rolling, E)
+    name = f"f{friction:.4f}_r{rolling:.4f}" + ("" if young_mpa is None else f"_E{E:.3f}")
     jobs, run_dirs = [], []
     for seed in plan["seeds"]:
         for sigma in plan["normal_stresses_kpa"]:
-            rd = (out / "runs" / f"f{friction:.4f}_r{rolling:.4f}" / f"d{D:g}mm_s{seed}"
-                  / f"soil_{sigma:g}kpa")
+            rd = out / "runs" / name / f"d{D:g}mm_s{seed}" / f"soil_{sigma:g}kpa"
             run_dirs.append(rd)
-            jobs.append((seed, sigma, rd, _key(friction, rolling, D, sigma, seed)))
+            jobs.append((seed, sigma, rd, _key(friction, rolling, E, D, sigma, seed)))
     todo = [j for j in jobs if j[3] not in done]
     # samples first (serially: one build per seed, reused by every stress and parameter set)
     samples = {seed: soil_sample(cfg, out / "samples", diameter_mm=D, height_mm=H, seed=seed)
@@ -344,7 +373,7 @@ def evaluate_envelope(cfg, out_dir: str | Path, friction: float, rolling: float,
         seed, sigma, rd, key = job
         t0 = time.time()
         s = runner(samples[seed], rd, ecfg, sigma)
-        row = {"friction": float(friction), "rolling": float(rolling),
+        row = {"friction": float(friction), "rolling": float(rolling), "young_mpa": E,
                "box_diameter_mm": D, "normal_stress_kpa": float(sigma),
                "peak_kpa": float(s["peak_shear_stress_kpa"]),
                "disp_at_peak_mm": float(s["shear_disp_at_peak_mm"]), "seed": int(seed),
@@ -357,8 +386,8 @@ def evaluate_envelope(cfg, out_dir: str | Path, friction: float, rolling: float,
             done[key] = row
             if bar is not None:
                 bar.update(1)
-        _log.info("DST f=%.4f r=%.4f D=%g mm seed %d, %g kPa: peak %.1f kPa at %.2f mm%s "
-                  "(%.0f s)", friction, rolling, D, seed, sigma, row["peak_kpa"],
+        _log.info("DST f=%.4f r=%.4f E=%g MPa D=%g mm seed %d, %g kPa: peak %.1f kPa at %.2f mm%s "
+                  "(%.0f s)", friction, rolling, E, D, seed, sigma, row["peak_kpa"],
                   row["disp_at_peak_mm"], " (still rising at the end)"
                   if row["peak_at_end"] else "", row["wall_s"])
 
@@ -376,7 +405,8 @@ def evaluate_envelope(cfg, out_dir: str | Path, friction: float, rolling: float,
     sig = [r["normal_stress_kpa"] for r in rows]
     tau = [r["peak_kpa"] for r in rows]
     fit = fit_mohr_coulomb(sig, tau, confidence=cfg.post.confidence)
-    return {"friction": float(friction), "rolling": float(rolling), "rows": rows, "fit": fit,
+    return {"friction": float(friction), "rolling": float(rolling), "young_mpa": E, "rows": rows,
+            "fit": fit,
             "n_peak_at_end": int(sum(bool(r["peak_at_end"]) for r in rows)), "run_dirs": run_dirs}
 
 
@@ -389,12 +419,13 @@ def soil_calibration_yaml(cfg, best: dict, result: dict, plan: dict, n_dst: int)
     fit = best["fit"]
     tgt, tol = plan["target"], plan["tol"]
     return {
-        "soil": {"density_kg_m3": s.density_kg_m3, "damping": s.damping, "young_mpa": s.young_mpa,
+        "soil": {"density_kg_m3": s.density_kg_m3, "damping": s.damping,
+                 "young_mpa": round(best["young_mpa"], 6),
                  "poisson": s.poisson, "friction": round(best["friction"], 6),
                  "rolling": round(best["rolling"], 6), "bond_tensile_mpa": 0.0,
                  "bond_shear_mpa": 0.0},
         "calibration": {
-            "test": "soil_dst",
+            "test": "soil_dst", "tuned": list(plan["parameters"]),
             "target": {"cohesion_kpa": tgt[0], "friction_deg": tgt[1],
                        "cohesion_tol_kpa": tol[0], "friction_tol_deg": tol[1]},
             "achieved": {"cohesion_kpa": round(fit["cohesion_kpa"], 3),
@@ -460,7 +491,8 @@ def plot_calibration(path: str | Path, best: dict, *, target: tuple[float, float
                label=f"paper DEM c = {paper_dem[0]:g} kPa, φ = {paper_dem[1]:g}°")
     ax[2].set_xlabel("normal stress σ (kPa)")
     ax[2].set_ylabel("peak shear stress τ (kPa)")
-    ax[2].set_title(f"envelope (friction {best['friction']:.3f}, rolling {best['rolling']:.3f})")
+    ax[2].set_title(f"envelope (friction {best['friction']:.3f}, rolling {best['rolling']:.3f}, "
+                    f"E* {best['young_mpa']:g} MPa)")
     ax[2].legend(fontsize=8)
     for a in ax:
         a.grid(alpha=0.3)
@@ -469,15 +501,30 @@ def plot_calibration(path: str | Path, best: dict, *, target: tuple[float, float
 
 
 # --------------------------------------------------------------------------- the calibration
+def _soil_point(cfg, plan: dict, x) -> dict:
+    """The tuner's ``x`` as :func:`evaluate_envelope`'s soil arguments: the friction and the
+    second parameter from ``x``, the other coefficient from ``materials.soil``
+    (``young_mpa`` None = not tuned: the run directories keep their older names)."""
+    f_, v = round(float(x[0]), _KEY_DIGITS), round(float(x[1]), _KEY_DIGITS)
+    if plan["parameters"][1] == "young_mpa":
+        return {"friction": f_, "rolling": float(cfg.materials.soil.rolling), "young_mpa": v}
+    return {"friction": f_, "rolling": v, "young_mpa": None}
+
+
+def _xkey(x) -> tuple:
+    return round(float(x[0]), _KEY_DIGITS), round(float(x[1]), _KEY_DIGITS)
+
+
 def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Runner | None = None,
                    log: Callable[[str], None] | None = None) -> dict:
-    """Tune the soil friction and rolling resistance to the lab's c and phi (Section 4.3.1).
+    """Tune the soil friction and the rolling resistance (or, with ``calibrate_soil.
+    second_parameter: young_mpa``, the contact modulus E*) to the lab's c and phi (Section 4.3.1).
 
     Parameters
     ----------
     cfg : Config
-        ``calibrate_soil`` (box, ranges, tolerances, budget), ``materials.soil`` (start and the
-        fixed modulus, density, damping), ``soil.radius_mm``, ``dst`` numerics,
+        ``calibrate_soil`` (box, tuned pair, ranges, tolerances, budget), ``materials.soil``
+        (start, and the coefficient not tuned, density, damping), ``soil.radius_mm``, ``dst`` numerics,
         ``paper.soil_lab_*`` (the target).
     out_dir : path
         Receives ``soil_calibration.yaml``, ``evaluations.csv``, ``summary.json``,
@@ -505,9 +552,9 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
     n_dst = plan["max_evaluations"] * len(plan["normal_stresses_kpa"]) * len(plan["seeds"])
     with progress(total=n_dst, desc="soil calibration DSTs", unit="DST") as bar:
         def evaluate(x: np.ndarray) -> tuple[float, float]:
-            f_, r_ = round(float(x[0]), _KEY_DIGITS), round(float(x[1]), _KEY_DIGITS)
-            env = evaluate_envelope(cfg, out, f_, r_, plan, runner=runner, bar=bar)
-            envelopes[(f_, r_)] = env
+            env = evaluate_envelope(cfg, out, plan=plan, runner=runner, bar=bar,
+                                    **_soil_point(cfg, plan, x))
+            envelopes[_xkey(x)] = env
             fit = env["fit"]
             if env["n_peak_at_end"]:
                 log(f"  {env['n_peak_at_end']} of {len(env['rows'])} DSTs still rising at the end "
@@ -518,8 +565,7 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                       step=plan["step"], bounds=plan["bounds"],
                       max_evaluations=plan["max_evaluations"], trust_radius=plan["trust_radius"],
                       log=log)
-    bx = result["best"]["x"]
-    best = envelopes[(round(bx[0], _KEY_DIGITS), round(bx[1], _KEY_DIGITS))]
+    best = envelopes[_xkey(result["best"]["x"])]
     rows = read_evaluations(out / "evaluations.csv")
     import yaml
 
@@ -541,19 +587,21 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                                          "friction_angle_ci_high_deg"),
                   "r2": fit["r2"], "confidence": fit["confidence"],
                   "friction": best["friction"], "rolling": best["rolling"],
-                  "n_peak_at_end": best["n_peak_at_end"],
+                  "young_mpa": best["young_mpa"], "n_peak_at_end": best["n_peak_at_end"],
                   "peaks": [{k: r[k] for k in ("normal_stress_kpa", "seed", "peak_kpa",
                                                "disp_at_peak_mm", "peak_at_end")}
                             for r in best["rows"]]},
         paper_dem={"cohesion_kpa": paper_dem[0], "friction_deg": paper_dem[1]},
         converged=result["converged"], reason=result["reason"],
-        range_tried={"friction": result["range_tried"][0], "rolling": result["range_tried"][1]},
-        bounds={"friction": result["bounds"][0], "rolling": result["bounds"][1]},
+        tuned=list(plan["parameters"]),
+        range_tried=dict(zip(plan["parameters"], result["range_tried"])),
+        bounds=dict(zip(plan["parameters"], result["bounds"])),
         box={"diameter_mm": plan["box_diameter_mm"], "height_mm": plan["height_mm"],
              "soil_ball_diameters": plan["box_diameters"], "soil_radius_mm": cfg.soil.radius_mm},
         normal_stresses_kpa=plan["normal_stresses_kpa"], seeds=plan["seeds"],
-        evaluations=[{"friction": h["x"][0], "rolling": h["x"][1], "cohesion_kpa": h["y"][0],
-                      "friction_deg": h["y"][1], "distance_tol": h["distance"], "kind": h["kind"]}
+        evaluations=[{**{k: v for k, v in _soil_point(cfg, plan, h["x"]).items() if v is not None},
+                      "cohesion_kpa": h["y"][0], "friction_deg": h["y"][1],
+                      "distance_tol": h["distance"], "kind": h["kind"]}
                      for h in result["history"]],
         model_predicted_at_last_step=result["predicted"],
         dst_runs=len(rows), dst_wall_s_total=float(sum(r["wall_s"] for r in rows)),

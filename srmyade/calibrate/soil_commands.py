@@ -10,11 +10,13 @@ __all__ = ["register_soil"]
 def register_soil(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``soil`` sub-command to the ``calibrate`` sub-parsers."""
     p = subparsers.add_parser(
-        "soil", help="soil-only DSTs; friction and rolling resistance tuned to the lab's c, phi",
+        "soil", help="soil-only DSTs; friction and rolling resistance (or modulus) tuned to the "
+                     "lab's c, phi",
         description="Soil-only direct shear tests (random dense soil-only samples, 10 % shear "
                     "strain) at the normal stresses, Mohr-Coulomb c and phi of the peaks with "
                     "confidence intervals, and the soil friction and rolling-resistance "
-                    "coefficients tuned (secant / response-surface steps) until c and phi match "
+                    "coefficients (calibrate_soil.second_parameter: young_mpa tunes the contact "
+                    "modulus instead of the rolling) tuned (secant / response-surface steps) until c and phi match "
                     "the lab (paper.soil_lab_*, +- calibrate_soil.*_tol). Writes "
                     "soil_calibration.yaml, evaluations.csv, summary.json, calibration.png. "
                     "Re-running with the same --out continues a killed calibration.")
@@ -35,11 +37,15 @@ def _soil(args: argparse.Namespace) -> int:
                        log=lambda m: print(f"srmyade calibrate soil: {m}", file=sys.stderr,
                                            flush=True))
     a, t = s["achieved"], s["target"]
+    second = s["tuned"][1]
+    at = f"friction {a['friction']:.4f}, {second} {a[second]:.4f}"
+    if second != "young_mpa":
+        at += f" (E* {a['young_mpa']:g} MPa)"
     ci_c = a["cohesion_ci_kpa"] or [float("nan")] * 2
     ci_p = a["friction_ci_deg"] or [float("nan")] * 2
     print(f"srmyade calibrate soil: {s['reason']} after {len(s['evaluations'])} evaluations "
           f"({s['dst_runs']} DSTs, box {s['box']['diameter_mm']:g} mm, {s['wall_time_s']:.0f} s): "
-          f"friction {a['friction']:.4f}, rolling {a['rolling']:.4f} -> c = {a['cohesion_kpa']:.1f} "
+          f"{at} -> c = {a['cohesion_kpa']:.1f} "
           f"kPa [{ci_c[0]:.1f}, {ci_c[1]:.1f}], phi = {a['friction_deg']:.2f} deg "
           f"[{ci_p[0]:.2f}, {ci_p[1]:.2f}] (target {t['cohesion_kpa']:g} +- "
           f"{t['cohesion_tol_kpa']:g} kPa, {t['friction_deg']:g} +- {t['friction_tol_deg']:g} deg); "
@@ -50,11 +56,12 @@ def _soil(args: argparse.Namespace) -> int:
               file=sys.stderr)
     if s["reason"] == "unreachable":
         r = s["range_tried"]
+        key = "young_range_mpa" if second == "young_mpa" else "rolling_range"
         print(f"srmyade calibrate soil: error: the target is out of reach of the parameter ranges; "
               f"closest c = {a['cohesion_kpa']:.1f} kPa, phi = {a['friction_deg']:.2f} deg at "
-              f"friction {a['friction']:.4f}, rolling {a['rolling']:.4f}; tried friction "
-              f"[{r['friction'][0]:g}, {r['friction'][1]:g}], rolling [{r['rolling'][0]:g}, "
-              f"{r['rolling'][1]:g}]: widen calibrate_soil.friction_range / rolling_range or "
+              f"friction {a['friction']:.4f}, {second} {a[second]:.4f}; tried friction "
+              f"[{r['friction'][0]:g}, {r['friction'][1]:g}], {second} [{r[second][0]:g}, "
+              f"{r[second][1]:g}]: widen calibrate_soil.friction_range / {key} or "
               "revisit the target", file=sys.stderr)
         return 1
     return 0

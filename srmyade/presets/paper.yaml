@@ -196,6 +196,9 @@ calibrate_soil:             # srmyade calibrate soil (Section 4.3.1, Fig. 15a; d
   friction_range: [0.1, 1.2]
   rolling_range: [0.0, 0.3]
   initial_step: [0.15, 0.05]    # first finite-difference steps (friction, rolling)
+  second_parameter: rolling   # tuned with the friction: rolling or young_mpa (E*, docs/calibration.md)
+  young_range_mpa: [5.0, 100.0]  # E* range when second_parameter is young_mpa
+  young_step_mpa: 5.0           # first finite-difference step in E*
   trust_radius: 0.5             # fraction of each range per step
   max_evaluations: 8
   cohesion_tol_kpa: 3.0         # the lab's c = 20.8 +- 3 kPa
