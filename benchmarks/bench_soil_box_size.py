@@ -10,7 +10,8 @@ box_size.png and box_size.json in the work directory. Resumable: the DSTs are ca
 and a wider study reuses the boxes already run.
 
 Run: python benchmarks/bench_soil_box_size.py [--diameters 10 15 20 30] [--seeds 1 2]
-     [--stresses 100 200 300 400 500] [--config CFG] [--friction F --rolling R] [--cached-only]
+     [--stresses 100 200 300 400 500] [--config CFG] [--friction F --rolling R]
+     [--young-mpa E] [--cached-only]
 Work directory: $SRMYADE_BENCH_DIR/srmyade_bench/soil_box_size (default: the temp dir).
 """
 from __future__ import annotations
@@ -49,12 +50,16 @@ def main() -> None:
     ap.add_argument("--config", default="paper")
     ap.add_argument("--friction", type=float, default=None)
     ap.add_argument("--rolling", type=float, default=None)
+    ap.add_argument("--young-mpa", type=float, default=None,
+                    help="soil contact modulus E* (MPa; default materials.soil.young_mpa, and the "
+                         "run directories keep their names without _E)")
     ap.add_argument("--cached-only", action="store_true",
                     help="report only the (box, seed) pairs whose DSTs are all in evaluations.csv")
     a = ap.parse_args()
     cfg = load_config(a.config)
     fr = cfg.materials.soil.friction if a.friction is None else a.friction
     ro = cfg.materials.soil.rolling if a.rolling is None else a.rolling
+    young = float(cfg.materials.soil.young_mpa if a.young_mpa is None else a.young_mpa)
     d_ball = 2.0 * float(np.mean(cfg.soil.radius_mm))
     stresses = a.stresses or list(cfg.dst.normal_stresses_kpa)
     w = workdir("soil_box_size")
@@ -65,11 +70,11 @@ def main() -> None:
             plan = {"box_diameter_mm": D, "height_mm": round(D * cfg.calibrate_soil.height_over_diameter, 3),
                     "normal_stresses_kpa": stresses, "seeds": [seed],
                     "workers": cfg.calibrate_soil.workers}
-            if a.cached_only and not _cached(w, fr, ro, D, seed, stresses):
+            if a.cached_only and not _cached(w, (fr, ro, young), D, seed, stresses):
                 print(f"skipped (not cached): {n_d:g} diameters, seed {seed}")
                 continue
             t0 = time.time()
-            env = evaluate_envelope(cfg, w, fr, ro, plan)
+            env = evaluate_envelope(cfg, w, fr, ro, plan, young_mpa=a.young_mpa)
             fit = env["fit"]
             sj = json.loads((w / "samples" / f"d{D:g}mm_s{seed}" / "sample.json").read_text())
             rows.append({
@@ -85,13 +90,14 @@ def main() -> None:
             })
             print(table(rows[-1:], list(rows[-1])), flush=True)
     print(f"\nSoil-only DST box-size study: soil r {cfg.soil.radius_mm} mm, friction {fr:g}, "
-          f"rolling {ro:g}, stresses {stresses} kPa, shear 10 % of D, I = {cfg.dst.inertial_number:g}")
+          f"rolling {ro:g}, E* {young:g} MPa, stresses {stresses} kPa, shear 10 % of D, "
+          f"I = {cfg.dst.inertial_number:g}")
     print(table(rows, ["D_over_d", "D_mm", "seed", "balls", "porosity", "c_kpa", "c_ci_kpa", "phi_deg",
                        "phi_ci_deg", "r2", "peaks_at_end", "peaks_kpa", "dst_wall_s"]))
     means = []
     for n_d in sorted({r["D_over_d"] for r in rows}):
         rs = [r for r in rows if r["D_over_d"] == n_d]
-        pooled = [e for e in _pooled(w, cfg, rs, fr, ro, stresses)]
+        pooled = [e for e in _pooled(w, rs, (fr, ro, young), stresses)]
         fit = fit_mohr_coulomb([p[0] for p in pooled], [p[1] for p in pooled],
                                confidence=cfg.post.confidence)
         means.append({"D_over_d": n_d, "seeds": len(rs),
@@ -116,23 +122,29 @@ def main() -> None:
     print(f"figure: {w / 'box_size.png'}")
 
 
-def _cached(w, fr, ro, D, seed, stresses) -> bool:
+def _same_soil(e: dict, soil: tuple) -> bool:
+    """Row ``e`` of evaluations.csv has the soil (friction, rolling, E*); rows written before
+    the modulus column existed are the Table 3 modulus, 10 MPa."""
+    fr, ro, young = soil
+    e_young = 10.0 if e.get("young_mpa") is None else e["young_mpa"]
+    return abs(e["friction"] - fr) < 1e-9 and abs(e["rolling"] - ro) < 1e-9 and abs(e_young - young) < 1e-9
+
+
+def _cached(w, soil, D, seed, stresses) -> bool:
     from srmyade.calibrate.soil import read_evaluations
 
     have = {e["normal_stress_kpa"] for e in read_evaluations(w / "evaluations.csv")
-            if abs(e["friction"] - fr) < 1e-9 and abs(e["rolling"] - ro) < 1e-9
-            and e["box_diameter_mm"] == D and e["seed"] == seed}
+            if _same_soil(e, soil) and e["box_diameter_mm"] == D and e["seed"] == seed}
     return set(stresses) <= have
 
 
-def _pooled(w, cfg, rs, fr, ro, stresses):
+def _pooled(w, rs, soil, stresses):
     from srmyade.calibrate.soil import read_evaluations
 
     ev = read_evaluations(w / "evaluations.csv")
     for r in rs:
         for e in ev:
-            if (abs(e["friction"] - fr) < 1e-9 and abs(e["rolling"] - ro) < 1e-9
-                    and e["box_diameter_mm"] == r["D_mm"] and e["seed"] == r["seed"]
+            if (_same_soil(e, soil) and e["box_diameter_mm"] == r["D_mm"] and e["seed"] == r["seed"]
                     and e["normal_stress_kpa"] in stresses):
                 yield e["normal_stress_kpa"], e["peak_kpa"]
 
