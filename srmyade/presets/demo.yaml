@@ -22,7 +22,7 @@ materials: {profile: table3}
 # of low density all round) and the blocks, at their ball solid fraction (0.55-0.65), take 25 % of
 # the box but hold only 14-16 % of it in balls. Measured (seed 7): the lowest porosity relaxing to
 # <= 2 % overlap is 0.480 (the build's own advice, checked by a build at that target).
-soil: {radius_mm: [3.8, 4.0], target_porosity: 0.48, protocol: relaxed}  # overlap-free (docs/pack.md §7)
+soil: {radius_mm: [3.8, 4.0], target_porosity: 0.49, protocol: relaxed}  # overlap-free with margin (docs/demo.md)
 sample: {vbp_pct: 25.0, balance_max_iter: 4000}
 dst:
   normal_stresses_kpa: [100.0, 300.0, 500.0]
