@@ -63,19 +63,8 @@ def block_class_index(D_mm, bb_cfg) -> np.ndarray:
 
 
 def block_rmax_over_D(D_mm, bb_cfg) -> np.ndarray:
-    """``r_max / D`` of each block under the policy of ``bb_cfg``.
-
-    Parameters
-    ----------
-    D_mm : array_like (K,)
-        Block sizes D (mm).
-    bb_cfg : BlockBallsConfig
-
-    Returns
-    -------
-    ndarray (K,)
-        The resolution of each block's class (:func:`block_class_index`).
-    """
+    """``r_max / D`` of each block (sizes ``D_mm``, mm) under the policy of ``bb_cfg``: the
+    resolution of the block's class (:func:`block_class_index`, same arguments), an array (K,)."""
     res = np.array([r[2] for r in class_bounds_mm(bb_cfg)], float)
     return res[block_class_index(D_mm, bb_cfg)]
 
