@@ -235,7 +235,7 @@ def test_calibrate_friction_and_modulus(tmp_path):
 
 def test_an_older_evaluations_file_resumes_and_gains_the_modulus_column(tmp_path):
     """A cache written before ``young_mpa`` existed is read as the config's modulus, not re-run,
-    and rewritten with the new column when the next row is appended."""
+    and rewritten with the new column when the calibration next reads it."""
     first = FakeDST()
     calibrate_soil(_cfg(), tmp_path, quick=True, runner=first)
     path = tmp_path / "evaluations.csv"

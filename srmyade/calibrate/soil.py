@@ -308,19 +308,22 @@ def read_evaluations(path: str | Path) -> list[dict]:
     return rows
 
 
+def _read_cache(path: Path, young_mpa: float) -> list[dict]:
+    """The rows of ``evaluations.csv``; a file written before the ``young_mpa`` column existed
+    (its DSTs ran at the config's modulus ``young_mpa``) gets the column, in memory and on disk."""
+    rows = read_evaluations(path)
+    if not rows or all(r["young_mpa"] is not None for r in rows):
+        return rows
+    rows = [dict(r, young_mpa=young_mpa if r["young_mpa"] is None else r["young_mpa"]) for r in rows]
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(EVAL_COLUMNS))
+        w.writeheader()
+        w.writerows({k: r.get(k) for k in EVAL_COLUMNS} for r in rows)
+    return rows
+
+
 def _append_row(path: Path, row: dict) -> None:
     new = not path.is_file()
-    if not new:
-        with path.open(newline="") as fh:
-            header = next(csv.reader(fh), [])
-        if tuple(header) != EVAL_COLUMNS:  # an older file: rewrite it with today's columns
-            old = read_evaluations(path)
-            with path.open("w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(EVAL_COLUMNS))
-                w.writeheader()
-                for r in old:
-                    w.writerow({k: (row["young_mpa"] if k == "young_mpa" and r.get(k) is None
-                                    else r.get(k)) for k in EVAL_COLUMNS})
     with path.open("a", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(EVAL_COLUMNS))
         if new:
@@ -351,9 +354,8 @@ def evaluate_envelope(cfg, out_dir: str | Path, friction: float, rolling: float,
     csv_path = out / "evaluations.csv"
     E0 = float(cfg.materials.soil.young_mpa)
     E = E0 if young_mpa is None else float(young_mpa)
-    done = {_key(r["friction"], r["rolling"], E0 if r["young_mpa"] is None else r["young_mpa"],
-                 r["box_diameter_mm"], r["normal_stress_kpa"], r["seed"]): r
-            for r in read_evaluations(csv_path)}
+    done = {_key(r["friction"], r["rolling"], r["young_mpa"], r["box_diameter_mm"],
+                 r["normal_stress_kpa"], r["seed"]): r for r in _read_cache(csv_path, E0)}
     D, H = plan["box_diameter_mm"], plan["height_mm"]
     ecfg = _box_cfg(cfg, D, H, friction, rolling, E)
     name = f"f{friction:.4f}_r{rolling:.4f}" + ("" if young_mpa is None else f"_E{E:.3f}")
