@@ -89,31 +89,33 @@ def _sample_stats(balls: dict, n_blocks: int) -> dict:
 SAMPLE_STATE_KEYS = ("soil_protocol", "porosity", "porosity_paper", "locked_in_mean_stress_kpa")
 
 
-def sample_state(sample: Path) -> dict | None:
-    """How the sample got its density, from the ``sample.json`` beside ``sample.npz``:
-    ``soil_protocol``, ``porosity`` (union), ``porosity_paper`` (ball volumes),
-    ``locked_in_mean_stress_kpa`` (docs/pack.md §7); None without a readable sample.json
-    (a hand-made sample), keys it lacks (an older build) None."""
-    meta = Path(sample).parent / "sample.json"
+def _sample_meta(sample: Path) -> dict | None:
+    """The ``sample.json`` beside ``sample.npz``; None when there is none readable (a hand-made
+    sample)."""
     try:
-        d = json.loads(meta.read_text())
+        return json.loads((Path(sample).parent / "sample.json").read_text())
     except (OSError, ValueError):
         return None
-    out = {k: d.get(k) for k in SAMPLE_STATE_KEYS}
+
+
+def sample_state(meta: dict | None) -> dict | None:
+    """How the sample got its density, from its ``sample.json`` (:func:`_sample_meta`):
+    ``soil_protocol``, ``porosity`` (union), ``porosity_paper`` (ball volumes),
+    ``locked_in_mean_stress_kpa`` (docs/pack.md §7); None without a sample.json, keys it
+    lacks (an older build) None."""
+    if meta is None:
+        return None
+    out = {k: meta.get(k) for k in SAMPLE_STATE_KEYS}
     if out["porosity_paper"] is None:
-        out["porosity_paper"] = d.get("porosity_balls")
+        out["porosity_paper"] = meta.get("porosity_balls")
     return out
 
 
-def resolution_policy(sample: Path, cfg: Config) -> dict | None:
+def resolution_policy(meta: dict | None, cfg: Config) -> dict | None:
     """The sample's block resolution policy (``sample.json["resolution_policy"]``, docs/pack.md
     §1), its calibration warnings redone for the materials of ``cfg``; None when the sample.json
-    has no record (a hand-made sample or a build before issue 18: uniform ``rmax_over_D``)."""
-    meta = Path(sample).parent / "sample.json"
-    try:
-        rec = json.loads(meta.read_text()).get("resolution_policy")
-    except (OSError, ValueError):
-        return None
+    is missing or has no record (a build before issue 18: uniform ``rmax_over_D``)."""
+    rec = (meta or {}).get("resolution_policy")
     if rec is None:
         return None
     k_cal, source = calibrated_rmax_over_D(cfg.materials)
@@ -197,8 +199,9 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     sample = find_sample(sample_dir)
     balls, n_blocks = _load_variant(sample, variant)
     st = _sample_stats(balls, n_blocks)
-    st["sample_state"] = sample_state(sample)
-    st["resolution_policy"] = resolution_policy(sample, cfg)
+    meta = _sample_meta(sample)
+    st["sample_state"] = sample_state(meta)
+    st["resolution_policy"] = resolution_policy(meta, cfg)
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
     mats = yade_materials(cfg.materials)
@@ -292,7 +295,7 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     _copy_scripts(out, SCRIPTS["ucs"])
     _copy_sample(sample, out)
     dst = cfg.dst
-    policy = resolution_policy(sample, cfg)
+    policy = resolution_policy(_sample_meta(sample), cfg)
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
         "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials),
