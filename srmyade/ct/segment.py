@@ -341,14 +341,11 @@ def _crease_gap_plane(filled: np.ndarray, sp: np.ndarray, centre: np.ndarray, no
     pts = (np.argwhere(gap) + lo) * sp
     d = pts - centre
     pts = pts[((d ** 2).sum(axis=1) <= radius_mm ** 2) & (np.abs(d @ normal) <= 0.5 * radius_mm)]
-    if len(pts) < 12:
+    plane = _planar_fit(pts)
+    if plane is None:
         return None
-    c = pts.mean(axis=0)
-    w, v = np.linalg.eigh(np.cov((pts - c).T))
-    if w[0] > 0.25 * w[1]:
-        return None
-    n = v[:, 0] if np.dot(v[:, 0], normal) >= 0 else -v[:, 0]
-    return c, n
+    c, n = plane
+    return c, (n if np.dot(n, normal) >= 0 else -n)
 
 
 def _dynamic_maxima(edt: np.ndarray, h_mm: float, step: int = 2) -> np.ndarray:
@@ -465,13 +462,10 @@ def _cut_pair(out: np.ndarray, regions: np.ndarray, surface: np.ndarray, box: tu
     rim = surface & ((ri & ndi.binary_dilation(rj, structure=_FULL)) |
                      (rj & ndi.binary_dilation(ri, structure=_FULL)))
     pts = np.argwhere(rim) * sp
-    if len(pts) < 12:
+    plane = _planar_fit(pts)
+    if plane is None:  # too few or not planar: keep the watershed boundary
         return
-    c = pts.mean(axis=0)
-    w, v = np.linalg.eigh(np.cov((pts - c).T))
-    if w[0] > 0.25 * w[1]:  # not planar: keep the watershed boundary
-        return
-    normal = v[:, 0]
+    c, normal = plane
     rho = 1.5 * np.sqrt(((pts - c) ** 2).sum(axis=1)).max()
     if refine_gap:   # the watershed rim leans into the smaller body: move it to the crease
         refined = _concave_rim_plane(ri | rj, sp, c, rho, grey=grey, level=level)
@@ -504,6 +498,16 @@ def _plane_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c = points.mean(axis=0)
     _w, v = np.linalg.eigh(np.cov((points - c).T))
     return c, v[:, 0]
+
+
+def _planar_fit(points: np.ndarray, min_points: int = 12) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_plane_fit` of points that are planar: None with fewer than ``min_points`` or when
+    ``lambda_min > 0.25 lambda_mid`` (a ring or a cap, not a plane)."""
+    if len(points) < min_points:
+        return None
+    c = points.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((points - c).T))
+    return (c, v[:, 0]) if w[0] <= 0.25 * w[1] else None
 
 
 def _iso_surface(mask: np.ndarray, sp: np.ndarray, grey: np.ndarray | None = None,
@@ -599,11 +603,7 @@ def _concave_rim_plane(mask: np.ndarray, sp: np.ndarray, centre: np.ndarray, rad
     verts, normals = surf
     concave = _concave_vertices(verts, normals, neighbourhood_vox * float(sp.max()), min_rise)
     pts = verts[concave & (((verts - centre) ** 2).sum(axis=1) <= radius_mm ** 2)]
-    if len(pts) < min_points:
-        return None
-    c = pts.mean(axis=0)
-    w, v = np.linalg.eigh(np.cov((pts - c).T))
-    return (c, v[:, 0]) if w[0] <= 0.25 * w[1] else None
+    return _planar_fit(pts, min_points)
 
 
 def _pair_surface(grey: np.ndarray, level: float, regions: np.ndarray, i: int, j: int,
