@@ -260,3 +260,26 @@ def test_second_parameter_is_checked():
 
     with pytest.raises(ConfigError, match="second_parameter = 'modulus': must be rolling or young_mpa"):
         _cfg(second_parameter="modulus")
+
+
+def test_an_older_cache_keeps_its_modulus_when_the_modulus_is_tuned(tmp_path):
+    """Rows without ``young_mpa`` ran at the config's E*: when a (friction, E*) calibration
+    appends rows at other moduli, the old rows keep the config's, not the new rows' value."""
+    cfg = _cfg(second_parameter="young_mpa", young_range_mpa=[5.0, 60.0], quick_max_evaluations=2)
+    cfg.materials.soil.friction, cfg.materials.soil.rolling = 0.4, 0.0
+    # the start and the fd step in friction, both at E* 10 MPa
+    calibrate_soil(cfg, tmp_path, quick=True, runner=FakeStiffDST(stiff))
+    path = tmp_path / "evaluations.csv"
+    with path.open() as fh:
+        old = list(csv.DictReader(fh))
+    cols = [c for c in EVAL_COLUMNS if c != "young_mpa"]
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(old)
+    again = FakeStiffDST(stiff)
+    cfg.calibrate_soil.quick_max_evaluations = 3
+    calibrate_soil(cfg, tmp_path, quick=True, runner=again)
+    assert {c[2] for c in again.calls} == {15.0} and len(again.calls) == 3  # only the fd in E* ran
+    rows = read_evaluations(path)
+    assert sorted(r["young_mpa"] for r in rows) == [10.0] * 6 + [15.0] * 3
