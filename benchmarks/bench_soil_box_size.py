@@ -60,6 +60,7 @@ def main() -> None:
     fr = cfg.materials.soil.friction if a.friction is None else a.friction
     ro = cfg.materials.soil.rolling if a.rolling is None else a.rolling
     young = float(cfg.materials.soil.young_mpa if a.young_mpa is None else a.young_mpa)
+    soil = (fr, ro, young, float(cfg.materials.soil.young_mpa))
     d_ball = 2.0 * float(np.mean(cfg.soil.radius_mm))
     stresses = a.stresses or list(cfg.dst.normal_stresses_kpa)
     w = workdir("soil_box_size")
@@ -70,7 +71,7 @@ def main() -> None:
             plan = {"box_diameter_mm": D, "height_mm": round(D * cfg.calibrate_soil.height_over_diameter, 3),
                     "normal_stresses_kpa": stresses, "seeds": [seed],
                     "workers": cfg.calibrate_soil.workers}
-            if a.cached_only and not _cached(w, (fr, ro, young), D, seed, stresses):
+            if a.cached_only and not _cached(w, soil, D, seed, stresses):
                 print(f"skipped (not cached): {n_d:g} diameters, seed {seed}")
                 continue
             t0 = time.time()
@@ -97,7 +98,7 @@ def main() -> None:
     means = []
     for n_d in sorted({r["D_over_d"] for r in rows}):
         rs = [r for r in rows if r["D_over_d"] == n_d]
-        pooled = [e for e in _pooled(w, rs, (fr, ro, young), stresses)]
+        pooled = [e for e in _pooled(w, rs, soil, stresses)]
         fit = fit_mohr_coulomb([p[0] for p in pooled], [p[1] for p in pooled],
                                confidence=cfg.post.confidence)
         means.append({"D_over_d": n_d, "seeds": len(rs),
@@ -123,10 +124,11 @@ def main() -> None:
 
 
 def _same_soil(e: dict, soil: tuple) -> bool:
-    """Row ``e`` of evaluations.csv has the soil (friction, rolling, E*); rows written before
-    the modulus column existed are the Table 3 modulus, 10 MPa."""
-    fr, ro, young = soil
-    e_young = 10.0 if e.get("young_mpa") is None else e["young_mpa"]
+    """Row ``e`` of evaluations.csv has the soil ``(friction, rolling, E*, E* of rows without
+    the modulus column)``: such rows, written before the column existed, ran at the config's
+    modulus (``evaluate_envelope`` adds the column when it next reads the file)."""
+    fr, ro, young, young0 = soil
+    e_young = young0 if e.get("young_mpa") is None else e["young_mpa"]
     return abs(e["friction"] - fr) < 1e-9 and abs(e["rolling"] - ro) < 1e-9 and abs(e_young - young) < 1e-9
 
 
