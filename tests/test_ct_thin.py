@@ -321,6 +321,18 @@ def _scanned_boxy_edge_pair():
     return _scan_pair(big, small, [0.6452, 0.4053, 0.6476], (55, 71, 74))
 
 
+@functools.lru_cache(maxsize=1)
+def _scanned_ellipsoid_on_boxy_pair():
+    """The full-scan phantom's 19 mm ellipsoid pressed 8 % into a 25 mm boxy block (p = 4.4), scanned."""
+    big = {"semi_axes_mm": np.array([13.7, 12.28, 7.02]), "exponent": 4.36,
+           "rotation": _orthonormal([[0.0126, -0.9965, -0.0829], [-0.1644, 0.0797, -0.9832],
+                                     [0.9863, 0.026, -0.1629]]), "center_mm": np.array([24.0, 30.0, 20.0])}
+    small = {"semi_axes_mm": np.array([11.7, 9.65, 5.58]), "exponent": 2.0,
+             "rotation": _orthonormal([[0.3788, 0.5955, 0.7084], [0.8064, -0.588, 0.0631],
+                                       [0.4541, 0.5473, -0.703]])}
+    return _scan_pair(big, small, [-0.5073, 0.8502, 0.1406], (70, 130, 90))
+
+
 def _orthonormal(m) -> np.ndarray:
     q, r = np.linalg.qr(np.array(m, float))
     return q * np.sign(np.diag(r))
@@ -356,6 +368,16 @@ def test_boxy_block_pressed_by_an_edge_is_cut_at_its_crease():
     assert len(seg.blocks) == 2 and seg.stats["splits"][0]["method"] == "crease"
     assert abs(e_small) < 0.05
     assert abs(e_big) < 0.03
+
+
+def test_a_tilted_crossing_rim_does_not_move_the_contact_plane():
+    # beside the crease, the boxy block's patches curve round its edge: the surfaces' crossings
+    # drift along the ring, their own plane is 11 deg off the crease's (1-2 deg on the other pairs)
+    # and their centroid sat 0.3 mm into the ellipsoid: -3.0 % here, -4.2 % in the full scan. Such a
+    # rim is not used (_surface_crossing_point, max_tilt_deg); the concave-vertex plane is kept
+    seg, (e_small, e_big) = _pair_volume_errors(*_scanned_ellipsoid_on_boxy_pair())
+    assert len(seg.blocks) == 2
+    assert abs(e_small) < 0.025 and abs(e_big) < 0.01
 
 
 def _pair_truth(gap_vox: float, t_vox: float = 2.0) -> dict:

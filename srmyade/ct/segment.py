@@ -631,7 +631,7 @@ def _surface_crossing_point(grey: np.ndarray, level: float, regions: np.ndarray,
                             sp: np.ndarray, centre: np.ndarray, normal: np.ndarray, *,
                             beside_mm: float = 0.7, reach_mm: float = 2.0, patch_mm: float = 2.5,
                             band_mm: float = 3.0, step_mm: float = 0.5, min_dihedral_deg: float = 20.0,
-                            min_points: int = 8) -> np.ndarray | None:
+                            min_points: int = 8, max_tilt_deg: float = 6.0) -> np.ndarray | None:
     """Centroid of the rim where the surfaces of two pressed bodies, extrapolated from beside it, cross.
 
     Parameters
@@ -661,6 +661,9 @@ def _surface_crossing_point(grey: np.ndarray, level: float, regions: np.ndarray,
         A sample whose two patches meet at a smaller angle shows no crease and is skipped.
     min_points : int
         Fewest vertices of a patch, and fewest rim points for a result.
+    max_tilt_deg : float
+        The rim points' own best-fit plane must lie within this angle of ``normal``;
+        a rim tilted further is not the contact's (None).
 
     Returns
     -------
@@ -679,7 +682,13 @@ def _surface_crossing_point(grey: np.ndarray, level: float, regions: np.ndarray,
     the sample, normal to their crossing line, gives the point): this is the
     crossing of the two surfaces, where the ground truth puts the contact, and the
     rounded crease itself is not used. Only the plane's position is taken from it:
-    its tilt is noisier than the gap plane's.
+    its tilt is noisier than the gap plane's. But the tilt is a check: where the
+    patches beside the crease are curved (the rounded edge of a boxy block), the
+    crossings drift along the ring, their own plane tilts away from the crease's
+    and their centroid is off (full-scan phantom's 19 mm ellipsoid on a 25 mm
+    boxy block: rim plane 11 degrees from the crease plane, centroid 0.29 mm
+    further into the ellipsoid than the concave vertices'; the five other pairs
+    measured: 1.0-2.3 degrees). Such a rim is not used.
     """
     from scipy import ndimage as ndi
     from scipy.spatial import cKDTree
@@ -703,7 +712,13 @@ def _surface_crossing_point(grey: np.ndarray, level: float, regions: np.ndarray,
     samples = samples[np.unique(np.floor(samples / step_mm).astype(np.int64), axis=0, return_index=True)[1]]
     rim = [p for p in (_patch_crossing(q, patches[i], patches[j], patch_mm, min_dihedral_deg, min_points)
                        for q in samples) if p is not None]
-    return np.mean(rim, axis=0) if len(rim) >= min_points else None
+    if len(rim) < min_points:
+        return None
+    rim = np.asarray(rim)
+    own = _plane_fit(rim)[1]
+    if np.degrees(np.arccos(min(1.0, abs(float(own @ normal))))) > max_tilt_deg:
+        return None
+    return rim.mean(axis=0)
 
 
 def _patch_crossing(q: np.ndarray, patch_a: tuple, patch_b: tuple, radius_mm: float, min_dihedral_deg: float,
