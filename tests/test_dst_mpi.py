@@ -107,8 +107,11 @@ def short_runs(tmp_path_factory):
         pytest.skip("MPI missing: apt-get install python3-mpi4py openmpi-bin")
     base = tmp_path_factory.mktemp("dst_mpi_short")
     sample = make_sample(base / "sample", block_ball_radius=0.002)
+    # a checkpoint at 0.5 mm in both (the checkpoint brings the bond set up to date: both runs
+    # check the bonds at the same steps)
     cfg = load_config("demo", overrides={
-        "dst": {"density_scaling": False, "shear_strain": 1.0 / 60.0, "record_interval_mm": 0.25},
+        "dst": {"density_scaling": False, "shear_strain": 1.0 / 60.0, "record_interval_mm": 0.25,
+                "checkpoint_interval_mm": 0.5},
         "materials": {"block": {"bond_tensile_mpa": 0.15, "bond_shear_mpa": 0.15}}})
     out = {}
     for name, mpi in (("serial", 0), ("mpi2", 2)):
@@ -145,3 +148,49 @@ def test_mpi_missing_names_packages(tmp_path, monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.raises(YadeNotFound, match="python3-mpi4py openmpi-bin"):
         mpi.check_mpi("/usr/bin/yade")
+
+
+def _resume_copy(run_dir, dest, mpi):
+    """Resume a copy of a finished run from its last checkpoint (the one at 0.5 mm)."""
+    from srmyade.run import resume_dst
+    shutil.copytree(run_dir, dest)
+    (dest / "summary.json").unlink()
+    summ = resume_dst(dest, threads=1, show_progress=False, mpi=mpi)
+    return summ, pd.read_csv(dest / "timeseries.csv"), pd.read_csv(dest / "cracks.csv")
+
+
+def test_mpi_checkpoint_resumes_the_same_run(short_runs, tmp_path):
+    """A checkpoint under MPI is a replay of the start scene (bodies, interactions with their
+    history, alive bonds, counters): resumed on 2 workers it repeats the uninterrupted run
+    (measured: to 8 digits; it was +4.2 % at the next record while the split still dropped the
+    contacts between subdomains, +10 % while YADE zeroed the restored shear forces as fresh)."""
+    import json
+
+    run_dir, m, ts_m, cr_m = short_runs["mpi2"]
+    side = json.loads((run_dir / "checkpoint.json").read_text())
+    assert side["replay"] == "checkpoint_replay.pkl" and side["phase"] == "shear"
+    assert side["ts_rows"] == 3 and (run_dir / "checkpoint_replay.pkl").is_file()
+    assert len(side["tracker"]["alive"]) == m["n_bonds"] - side["tracker"]["counts"][0] - side["tracker"]["counts"][1]
+    summ, ts, cr = _resume_copy(run_dir, tmp_path / "resumed_mpi", 2)
+    assert summ["status"] == "ok" and summ["resumed"] == 1 and summ["mpi"]["n_balls_end"] == m["n_balls"]
+    assert len(ts) == len(ts_m)
+    assert np.all(np.diff(ts.step) > 0) and np.all(np.diff(ts.time_s) > 0)   # step and time continue
+    assert np.allclose(ts.step, ts_m.step) and np.allclose(ts.time_s, ts_m.time_s, rtol=1e-9)
+    assert np.allclose(ts.shear_stress_kpa, ts_m.shear_stress_kpa, rtol=1e-4, atol=0.01)
+    assert np.allclose(ts.normal_stress_kpa, ts_m.normal_stress_kpa, rtol=1e-4, atol=0.01)
+    assert len(cr) == len(cr_m) and summ["cracks_by_moment"] == m["cracks_by_moment"]
+
+
+def test_mpi_checkpoint_resumes_serially_and_serial_checkpoint_under_mpi(short_runs, tmp_path):
+    run_dir, m, ts_m, _ = short_runs["mpi2"]
+    summ, ts, _ = _resume_copy(run_dir, tmp_path / "mpi_then_serial", None)
+    assert summ["status"] == "ok" and "mpi" not in summ
+    assert np.allclose(ts.shear_stress_kpa, ts_m.shear_stress_kpa, rtol=1e-3, atol=0.05)
+    s_dir, s, ts_s, _ = short_runs["serial"]
+    assert not (s_dir / "checkpoint_replay.pkl").exists()          # a serial run saves the scene
+    summ, ts, _ = _resume_copy(s_dir, tmp_path / "serial_then_mpi", 2)
+    assert summ["status"] == "ok" and summ["mpi"]["workers"] == 2
+    assert summ["mpi"]["n_balls_end"] == s["n_balls"]
+    # the serial run's interactions are put back after the split: it follows the serial run as
+    # closely as an MPI run from the start does (test_mpi_short_shear_follows_the_serial_run)
+    assert np.all(np.abs(ts.shear_stress_kpa - ts_s.shear_stress_kpa) <= 0.03 * np.abs(ts_s.shear_stress_kpa) + 0.5)

@@ -42,9 +42,6 @@ RUN_DIR = os.getcwd()
 #: serial (``srm_common.SerialWorld``) or ``yade.mpy`` subdomains (``srm_mpi.Parallel``, main())
 WORLD = sc.SerialWorld()
 srm_mpi = None  # imported by main() under mpiexec (srm_mpi.py is copied for --mpi runs)
-MPI_NO_CHECKPOINT = ("checkpoints after the start are not written under MPI (YADE 2023.02a: "
-                     "mergeScene aborts on clumps, a re-split after a merge does not "
-                     "redistribute; docs/yade.md, MPI)")
 TS_COLUMNS = ["time_s", "step", "shear_disp_mm", "vertical_disp_mm", "shear_stress_kpa",
               "normal_stress_kpa", "cracks_tensile", "cracks_shear", "unbalanced_force",
               "inertial_number", "inertial_number_band", "shear_rate_band_1_s", "z_band_mm",
@@ -100,6 +97,10 @@ class DstState:
     control_time_s: dict = dataclasses.field(
         default_factory=lambda: {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
     energy_consolidation: dict | None = None
+    # O.iter and O.time of YADE cannot be set: after a resume from a replay checkpoint
+    # (checkpoint_replay.pkl, written under MPI) the run's step and time are these plus YADE's
+    iter_offset: int = 0
+    time_offset_s: float = 0.0
 
     @property
     def n_balls(self):
@@ -123,6 +124,16 @@ class DstState:
 
 
 # --------------------------------------------------------------------------- scene
+def sim_iter(st):
+    """The run's step (YADE's ``O.iter`` plus the offset of a replay resume)."""
+    return int(O.iter) + int(st.iter_offset)
+
+
+def sim_time(st):
+    """The run's simulated time in s (``O.time`` plus the offset of a replay resume)."""
+    return float(O.time) + float(st.time_offset_s)
+
+
 def build_box(spec, sample, mat_wall, top_z):
     """Split cylindrical box: lower/upper ring sides + flanges (facets), floor and top walls.
 
@@ -336,8 +347,13 @@ class Controls:
         self.tracker = None
         law = spec["materials"]["bond_law"]  # the same criterion (with its moment terms) serial or MPI
         if st.bond_pairs and WORLD.active:  # each rank follows the bonds of its own blocks
-            self.tracker = sc.BondTracker([p for p in st.bond_pairs if WORLD.owns(p[0])],
+            alive = set(st.tracker["alive"]) if resumed and st.tracker else None
+            self.tracker = sc.BondTracker([p for k, p in enumerate(st.bond_pairs)
+                                           if (alive is None or k in alive) and WORLD.owns(p[0])],
                                           owner_body, law=law)
+            if alive is not None and WORLD.is_root:  # the counters so far, on one rank
+                self.tracker.n_tensile, self.tracker.n_shear = map(int, st.tracker["counts"])
+                self.tracker.n_moment = int(st.tracker.get("moment_breaks", 0))
         elif st.bond_pairs:
             if resumed and st.tracker:
                 self.tracker = sc.BondTracker.restore(
@@ -380,7 +396,8 @@ class Controls:
 
     def track_cracks(self, d, phase):
         new = self.tracker.check()
-        rows = sc.crack_rows(new, {"time_s": O.time, "shear_disp_mm": 1e3 * d, "phase": phase}) if new else []
+        rows = sc.crack_rows(new, {"time_s": sim_time(self.st), "shear_disp_mm": 1e3 * d,
+                                   "phase": phase}) if new else []
         if WORLD.active:  # rank 0 writes every rank's cracks, in (ball1, ball2) order per check
             rows = sorted(WORLD.gather(rows), key=lambda r: (r["ball1"], r["ball2"]))
         if rows:
@@ -393,12 +410,34 @@ class Controls:
         if self.tracker is not None:
             self.track_cracks(d, phase)
             self.st.tracker = self.tracker.state()
-        if WORLD.active:  # the scene is distributed: only the pre-split checkpoint exists
-            if MPI_NO_CHECKPOINT not in self.st.warnings:
-                self.st.warnings.append(MPI_NO_CHECKPOINT)
+        if WORLD.active:
+            self.mpi_checkpoint()
             return
         sc.save_checkpoint(RUN_DIR, self.st.to_json())
         self.st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
+
+    def mpi_checkpoint(self):
+        """A checkpoint of a distributed scene (collective): rank 0 gathers every rank's bodies
+        and interactions (:func:`srm_common.scene_replay`) and writes them as a replay of the
+        scene saved before the split (``checkpoint_replay.pkl``), with the alive bonds and the
+        summed crack counters in ``checkpoint.json``. YADE 2023.02a cannot merge a scene with
+        clumps (docs/mpi/merge_aborts_on_clumps.py), hence the replay."""
+        st = self.st
+        if st.phase == "consolidation" and st.consolidation_steps == 0:
+            return  # the scene written before the split is this state
+        if self.tracker is not None:
+            pairs = WORLD.gather([self.tracker.pairs[k] for k in self.tracker.alive])
+            counts = self.counts()
+            n_moment = int(WORLD.allsum(self.tracker.n_moment))
+            if WORLD.is_root:
+                index = {tuple(map(int, p)): k for k, p in enumerate(st.bond_pairs)}
+                st.tracker = {"alive": sorted(index[tuple(map(int, p))] for p in pairs),
+                              "counts": counts, "moment_breaks": n_moment}
+        rank = WORLD.rank
+        parts = WORLD.gather([sc.scene_replay(WORLD.n_bodies_serial,
+                                              owns=lambda b: b.subdomain == rank and not b.isSubdomain)])
+        if WORLD.is_root:
+            st.last_checkpoint = sc.write_replay(RUN_DIR, parts, st.to_json(), sim_iter(st), sim_time(st))
 
     def patch(self):
         if self.patcher is not None:
@@ -528,7 +567,7 @@ def record(spec, st, c, d, v):
     coord, ke = WORLD.coordination(), WORLD.kinetic_energy()
     floor = WORLD.force(st.box["floor"], 2)
     vdisp = plate_z(st) - st.z_top0
-    c.ts.add({"time_s": O.time, "step": O.iter, "shear_disp_mm": 1e3 * d,
+    c.ts.add({"time_s": sim_time(st), "step": sim_iter(st), "shear_disp_mm": 1e3 * d,
               "vertical_disp_mm": 1e3 * vdisp,
               "shear_stress_kpa": m["tau"] / 1e3, "normal_stress_kpa": m["sigma"] / 1e3,
               "cracks_tensile": counts[0], "cracks_shear": counts[1],
@@ -570,7 +609,7 @@ def shear(spec, st, c):
                         % (1e3 * d, 1e3 * D, m["tau"] / 1e3, m["sigma"] / 1e3))
             if d >= D:
                 break
-            if ckpt_mm and not WORLD.active and (st.next_checkpoint_d is None or d >= st.next_checkpoint_d):
+            if ckpt_mm and (st.next_checkpoint_d is None or d >= st.next_checkpoint_d):
                 if st.next_checkpoint_d is not None:
                     st.shear_wall_s = time.time() - t_shear0
                     c.checkpoint(d)
@@ -586,7 +625,7 @@ def shear(spec, st, c):
         if k % c.every["servo_interval_steps"] == 0:
             c.servo.update(sc.overlap_area(R, shear_disp(st)))
         c.after_step(k, d, "shear")
-        if k % 200 == 0 and not WORLD.active and time.time() - t_ckpt > ckpt_s:
+        if k % 200 == 0 and WORLD.bcast(time.time() - t_ckpt > ckpt_s):  # rank 0's clock decides
             st.shear_wall_s = time.time() - t_shear0
             c.wall()
             c.checkpoint(d)
@@ -671,7 +710,7 @@ def summary(spec, st, status, extra=None):
         "cracks_tensile": int(tr["counts"][0]), "cracks_shear": int(tr["counts"][1]),
         "cracks_by_moment": int(tr.get("moment_breaks", 0)),
         "bond_law": spec["materials"]["bond_law"],
-        "steps": int(O.iter), "consolidation_steps": st.consolidation_steps,
+        "steps": sim_iter(st), "consolidation_steps": st.consolidation_steps,
         "shear_steps": st.shear_steps, "wall_time_s": round(st.wall_time_s, 2),
         "shear_wall_time_s": round(st.shear_wall_s, 2),
         "particle_steps_per_s": (st.n_balls * st.shear_steps / st.shear_wall_s
@@ -717,7 +756,7 @@ def density_scaling_stats():
 def diverge(spec, st, reason):
     st.warnings.append("diverged: " + reason)
     summary(spec, st, "diverged", {"reason": reason, "error": "simulation diverged at step %d (t = %.4g s): %s; "
-                                            "reduce numerics.timestep_safety" % (O.iter, O.time, reason)})
+                                            "reduce numerics.timestep_safety" % (sim_iter(st), sim_time(st), reason)})
     if WORLD.is_root:
         print("srmyade: DIVERGED: %s" % reason)
     WORLD.abort(EXIT_DIVERGED)  # under MPI every rank reached the same decision
@@ -734,8 +773,9 @@ def mpi_stats(st):
                            if WORLD.is_root and st.wall_time_s > 0 and len(comm) > 1 else None)}
 
 
-def start_mpi(spec, st):
-    """Decompose and distribute the scene (every rank built it identically)."""
+def start_mpi(spec, st, replay=None):
+    """Decompose and distribute the scene (every rank built it identically); after a resume
+    from a replay, put back the interactions across subdomains that the split dropped."""
     if spec["density_scaling"]["enabled"] or spec["numerics"]["energy_check"] or \
             int(spec["numerics"]["bare_loop_steps"]) > 0:
         raise sc.SpecError("density scaling, numerics.energy_check and bare_loop_steps are not "
@@ -745,6 +785,9 @@ def start_mpi(spec, st):
                                        box["lower"] + box["upper"] + [box["floor"], box["top"]])
     r_min = min(O.bodies[i].shape.radius for i in st.ball_ids)
     srm_mpi.split(WORLD, 0.5 * r_min)
+    if replay is not None and WORLD.rank > 0:
+        rank = WORLD.rank
+        sc.restore_split_interactions(replay, lambda b: b.subdomain == rank and not b.isSubdomain)
 
 
 # --------------------------------------------------------------------------- main
@@ -769,21 +812,26 @@ def run():
         spec = sc.read_spec(RUN_DIR)
         if resumed:
             side = sc.load_checkpoint(RUN_DIR)
+            replay = side.pop("replay", None)
+            replay = sc.read_replay(RUN_DIR, replay) if replay else None
             for k in ("scene", "iter", "time", "saved_utc"):
                 side.pop(k, None)
             st = DstState.from_json(side)
             st.resumed += 1
+            if replay:  # a checkpoint written under MPI: the start scene + its replay
+                it, tm = sc.apply_replay(replay)
+                st.iter_offset, st.time_offset_s = it - int(O.iter), tm - float(O.time)
         else:
             st = build_scene(spec)
+            replay = None
         if WORLD.active:
-            if resumed and (st.phase != "consolidation" or st.consolidation_steps):
-                raise sc.SpecError("checkpoint.json is from step %d of a run: a mid-run checkpoint "
-                                   "cannot be resumed under MPI (the split drops contact history "
-                                   "across subdomains); resume without --mpi" % st.consolidation_steps)
+            if resumed and replay is None and (st.phase != "consolidation" or st.consolidation_steps):
+                # a serial mid-run checkpoint: its interactions, put back after the split
+                replay = sc.scene_replay(len(O.bodies))
             if WORLD.is_root and not resumed:  # the only checkpoint of an MPI run: before the split
                 sc.save_checkpoint(RUN_DIR, st.to_json())
                 st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
-            start_mpi(spec, st)
+            start_mpi(spec, st, replay)
     except sc.SpecError as exc:
         if WORLD.is_root:
             print("srmyade: error: %s" % exc)

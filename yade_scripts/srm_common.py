@@ -615,16 +615,150 @@ class EnergyBook:
 
 
 # --------------------------------------------------------------------------- checkpoints
+#: the replay of a checkpoint written under MPI (:func:`write_replay`), beside checkpoint.json
+REPLAY_SCENE = "checkpoint_replay.pkl"
+
+
 def save_checkpoint(run_dir, state):
     """``O.save`` the scene and write the JSON side-car (Python state); return the scene path."""
     scene = os.path.join(run_dir, "checkpoint.yade.gz")
     tmp = os.path.join(run_dir, "checkpoint.tmp.yade.gz")
     O.save(tmp)
     os.replace(tmp, scene)
+    stale = os.path.join(run_dir, REPLAY_SCENE)
+    if os.path.exists(stale):  # a replay of the scene just replaced
+        os.remove(stale)
     state = dict(state, scene="checkpoint.yade.gz", iter=O.iter, time=O.time,
                  saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
     write_json(os.path.join(run_dir, "checkpoint.json"), state)
     return scene
+
+
+def scene_replay(n_bodies, owns=None):
+    """The dynamic state this process holds, for :func:`write_replay` / :func:`apply_replay`.
+
+    Parameters
+    ----------
+    n_bodies : int
+        Bodies with ids below this are the serial scene's (under MPI, the subdomain bodies
+        come after them and are not saved).
+    owns : callable(body) -> bool, optional
+        Which bodies this process owns (under MPI: ``body.subdomain == rank``); None: all.
+
+    Returns
+    -------
+    dict
+        ``bodies``: ``[(id, state.dict())]`` of the owned bodies; ``interactions``: ``[(id1,
+        id2, geom.dict(), phys.dict(), age in steps)]`` of the real interactions with an owned
+        body (an interaction between two subdomains can come from both).
+    """
+    bodies, inters = [], []
+    for b in O.bodies:
+        if b is None or b.id >= n_bodies or (owns is not None and not owns(b)):
+            continue
+        bodies.append((b.id, b.state.dict()))
+    for i in O.interactions:
+        if not i.isReal or i.id1 >= n_bodies or i.id2 >= n_bodies:
+            continue
+        if owns is not None and not any(O.bodies[k] is not None and owns(O.bodies[k]) for k in (i.id1, i.id2)):
+            continue
+        inters.append((i.id1, i.id2, i.geom.dict(), i.phys.dict(), int(O.iter - i.iterMadeReal)))
+    return {"bodies": bodies, "interactions": inters}
+
+
+def write_replay(run_dir, parts, state, sim_iter, sim_time):
+    """Write a checkpoint as a replay of the start scene: ``checkpoint_replay.pkl`` (the merged
+    ``parts`` of :func:`scene_replay`) and ``checkpoint.json`` (``state`` + where to find it).
+
+    ``checkpoint.yade.gz`` stays the scene of the start (written before the MPI split):
+    :func:`apply_replay` puts every body and interaction of the replay back into it. Both
+    files are replaced atomically, the replay first.
+    """
+    import pickle
+
+    bodies, inters, seen = {}, [], set()
+    for part in parts:
+        for bid, st in part["bodies"]:
+            bodies.setdefault(int(bid), st)
+        for id1, id2, g, ph, age in part["interactions"]:
+            key = (min(id1, id2), max(id1, id2))
+            if key not in seen:
+                seen.add(key)
+                inters.append((int(id1), int(id2), g, ph, int(age)))
+    data = {"bodies": sorted(bodies.items()), "interactions": inters, "iter": int(sim_iter),
+            "time": float(sim_time), "dt": float(O.dt)}
+    path = os.path.join(run_dir, REPLAY_SCENE)
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as fh:
+        pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+    side = dict(state, scene="checkpoint.yade.gz", replay=REPLAY_SCENE, iter=int(sim_iter),
+                time=float(sim_time), saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+    write_json(os.path.join(run_dir, "checkpoint.json"), side)
+    return path
+
+
+def read_replay(run_dir, name):
+    """The data of a replay checkpoint (:func:`write_replay`)."""
+    import pickle
+
+    path = os.path.join(run_dir, name)
+    if not os.path.isfile(path):
+        raise SpecError("checkpoint.json names %s, which is missing: the checkpoint is incomplete; "
+                        "resume from an earlier copy of the run directory or start afresh" % path)
+    with open(path, "rb") as fh:
+        return pickle.load(fh)
+
+
+def _restore_interaction(id1, id2, g, ph, age):
+    i = utils.createInteraction(id1, id2)
+    i.geom.updateAttrs(g)
+    i.phys.updateAttrs(ph)
+    # not "fresh": YADE's cohesive law zeroes the shear force of an interaction made real at
+    # the current step (measured: every restored shear force was lost at the first step)
+    i.iterMadeReal = int(O.iter) - max(1, int(age))
+
+
+def apply_replay(data):
+    """Put a replay (:func:`read_replay`) into the loaded start scene; return its (iter, time).
+
+    Every saved body gets its state back (position, orientation, velocities, reference
+    state); the interactions are rebuilt from the saved list only (``utils.createInteraction``
+    at the saved positions, then the saved geometry and physics: forces, moments, bond
+    strengths, broken flags) and their age, so a bond broken before the save stays broken
+    and a contact keeps its shear history. ``O.iter`` and ``O.time`` cannot be set in YADE:
+    the caller keeps the offsets.
+    """
+    for bid, st in data["bodies"]:
+        O.bodies[bid].state.updateAttrs(st)
+    O.interactions.clear()
+    for rec in data["interactions"]:
+        _restore_interaction(*rec)
+    O.dt = data["dt"]
+    return int(data["iter"]), float(data["time"])
+
+
+def restore_split_interactions(data, is_local):
+    """After an MPI split: put back the replay's interactions the split dropped (a local body
+    with a body of another subdomain that this rank still holds); return how many.
+
+    ``is_local(body) -> bool``. The collider would make them again, but fresh: without their
+    shear force and moments.
+    """
+    n = 0
+    for rec in data["interactions"]:
+        b1, b2 = O.bodies[rec[0]], O.bodies[rec[1]]
+        if b1 is None or b2 is None or not (is_local(b1) or is_local(b2)):
+            continue
+        try:
+            if O.interactions[rec[0], rec[1]].isReal:
+                continue  # kept by the split
+            O.interactions.erase(rec[0], rec[1])  # only the collider's potential pair
+        except IndexError:
+            pass
+        _restore_interaction(*rec)
+        n += 1
+    return n
 
 
 def load_checkpoint(run_dir):

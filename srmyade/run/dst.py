@@ -52,8 +52,9 @@ def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: fl
                show_progress: bool = True, mpi: int | None = None) -> dict:
     """Continue a killed DST run from ``checkpoint.yade.gz`` + ``checkpoint.json``.
 
-    ``mpi`` worker ranks resume under MPI (only from the checkpoint written before the
-    first step: an MPI run writes no other; a serial mid-run checkpoint resumes serially).
+    ``mpi`` worker ranks resume under MPI. Any checkpoint resumes either way: a serial one
+    (``O.save``) or one written under MPI (a replay of the start scene,
+    ``checkpoint_replay.pkl``; docs/yade.md, *Checkpoint / resume under MPI*).
 
     Raises
     ------
