@@ -168,8 +168,9 @@ def test_mpi_checkpoint_resumes_the_same_run(short_runs, tmp_path):
 
     run_dir, m, ts_m, cr_m = short_runs["mpi2"]
     side = json.loads((run_dir / "checkpoint.json").read_text())
-    assert side["replay"] == "checkpoint_replay.pkl" and side["phase"] == "shear"
-    assert side["ts_rows"] == 3 and (run_dir / "checkpoint_replay.pkl").is_file()
+    assert side["replay"] == "checkpoint_replay_%09d.pkl" % side["iter"] and side["phase"] == "shear"
+    assert side["ts_rows"] == 3 and (run_dir / side["replay"]).is_file()
+    assert len(list(run_dir.glob("checkpoint_replay_*.pkl"))) == 1   # the older replays removed
     assert len(side["tracker"]["alive"]) == m["n_bonds"] - side["tracker"]["counts"][0] - side["tracker"]["counts"][1]
     summ, ts, cr = _resume_copy(run_dir, tmp_path / "resumed_mpi", 2)
     assert summ["status"] == "ok" and summ["resumed"] == 1 and summ["mpi"]["n_balls_end"] == m["n_balls"]
@@ -187,7 +188,7 @@ def test_mpi_checkpoint_resumes_serially_and_serial_checkpoint_under_mpi(short_r
     assert summ["status"] == "ok" and "mpi" not in summ
     assert np.allclose(ts.shear_stress_kpa, ts_m.shear_stress_kpa, rtol=1e-3, atol=0.05)
     s_dir, s, ts_s, _ = short_runs["serial"]
-    assert not (s_dir / "checkpoint_replay.pkl").exists()          # a serial run saves the scene
+    assert not list(s_dir.glob("checkpoint_replay_*.pkl"))         # a serial run saves the scene
     summ, ts, _ = _resume_copy(s_dir, tmp_path / "serial_then_mpi", 2)
     assert summ["status"] == "ok" and summ["mpi"]["workers"] == 2
     assert summ["mpi"]["n_balls_end"] == s["n_balls"]

@@ -98,7 +98,7 @@ class DstState:
         default_factory=lambda: {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
     energy_consolidation: dict | None = None
     # O.iter and O.time of YADE cannot be set: after a resume from a replay checkpoint
-    # (checkpoint_replay.pkl, written under MPI) the run's step and time are these plus YADE's
+    # (checkpoint_replay_<step>.pkl, written under MPI) the run's step and time are these plus YADE's
     iter_offset: int = 0
     time_offset_s: float = 0.0
 
@@ -419,7 +419,7 @@ class Controls:
     def mpi_checkpoint(self):
         """A checkpoint of a distributed scene (collective): rank 0 gathers every rank's bodies
         and interactions (:func:`srm_common.scene_replay`) and writes them as a replay of the
-        scene saved before the split (``checkpoint_replay.pkl``), with the alive bonds and the
+        scene saved before the split (``checkpoint_replay_<step>.pkl``), with the alive bonds and the
         summed crack counters in ``checkpoint.json``. YADE 2023.02a cannot merge a scene with
         clumps (docs/mpi/merge_aborts_on_clumps.py), hence the replay."""
         st = self.st

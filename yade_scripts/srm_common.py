@@ -615,8 +615,15 @@ class EnergyBook:
 
 
 # --------------------------------------------------------------------------- checkpoints
-#: the replay of a checkpoint written under MPI (:func:`write_replay`), beside checkpoint.json
-REPLAY_SCENE = "checkpoint_replay.pkl"
+#: the replay of a checkpoint written under MPI (:func:`write_replay`), beside checkpoint.json;
+#: one file per checkpoint (``%`` the run's step), so that checkpoint.json never names a newer one
+REPLAY_SCENE = "checkpoint_replay_%09d.pkl"
+
+
+def _remove_replays(run_dir, keep=None):
+    for name in os.listdir(run_dir):
+        if name.startswith("checkpoint_replay_") and name.endswith(".pkl") and name != keep:
+            os.remove(os.path.join(run_dir, name))
 
 
 def save_checkpoint(run_dir, state):
@@ -625,12 +632,10 @@ def save_checkpoint(run_dir, state):
     tmp = os.path.join(run_dir, "checkpoint.tmp.yade.gz")
     O.save(tmp)
     os.replace(tmp, scene)
-    stale = os.path.join(run_dir, REPLAY_SCENE)
-    if os.path.exists(stale):  # a replay of the scene just replaced
-        os.remove(stale)
     state = dict(state, scene="checkpoint.yade.gz", iter=O.iter, time=O.time,
                  saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
     write_json(os.path.join(run_dir, "checkpoint.json"), state)
+    _remove_replays(run_dir)  # replays (MPI) of an older checkpoint
     return scene
 
 
@@ -667,12 +672,13 @@ def scene_replay(n_bodies, owns=None):
 
 
 def write_replay(run_dir, parts, state, sim_iter, sim_time):
-    """Write a checkpoint as a replay of the start scene: ``checkpoint_replay.pkl`` (the merged
-    ``parts`` of :func:`scene_replay`) and ``checkpoint.json`` (``state`` + where to find it).
+    """Write a checkpoint as a replay of the start scene: ``checkpoint_replay_<step>.pkl`` (the
+    merged ``parts`` of :func:`scene_replay`) and ``checkpoint.json`` (``state`` + its name).
 
     ``checkpoint.yade.gz`` stays the scene of the start (written before the MPI split):
-    :func:`apply_replay` puts every body and interaction of the replay back into it. Both
-    files are replaced atomically, the replay first.
+    :func:`apply_replay` puts every body and interaction of the replay back into it. The
+    replay is written first, under a new name, then ``checkpoint.json`` (atomically), then the
+    older replays are removed: a run killed at any point leaves a consistent pair.
     """
     import pickle
 
@@ -687,14 +693,16 @@ def write_replay(run_dir, parts, state, sim_iter, sim_time):
                 inters.append((int(id1), int(id2), g, ph, int(age)))
     data = {"bodies": sorted(bodies.items()), "interactions": inters, "iter": int(sim_iter),
             "time": float(sim_time), "dt": float(O.dt)}
-    path = os.path.join(run_dir, REPLAY_SCENE)
+    name = REPLAY_SCENE % int(sim_iter)
+    path = os.path.join(run_dir, name)
     tmp = path + ".tmp"
     with open(tmp, "wb") as fh:
         pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
     os.replace(tmp, path)
-    side = dict(state, scene="checkpoint.yade.gz", replay=REPLAY_SCENE, iter=int(sim_iter),
+    side = dict(state, scene="checkpoint.yade.gz", replay=name, iter=int(sim_iter),
                 time=float(sim_time), saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
     write_json(os.path.join(run_dir, "checkpoint.json"), side)
+    _remove_replays(run_dir, keep=name)
     return path
 
 
