@@ -168,9 +168,10 @@ def test_mpi_checkpoint_resumes_the_same_run(short_runs, tmp_path):
 
     run_dir, m, ts_m, cr_m = short_runs["mpi2"]
     side = json.loads((run_dir / "checkpoint.json").read_text())
-    assert side["replay"] == "checkpoint_replay_%09d.pkl" % side["iter"] and side["phase"] == "shear"
-    assert side["ts_rows"] == 3 and (run_dir / side["replay"]).is_file()
-    assert len(list(run_dir.glob("checkpoint_replay_*.pkl"))) == 1   # the older replays removed
+    # one part per rank (rank 0: the box), named by the run's step; the older parts removed
+    assert side["replay"] == ["checkpoint_replay_%09d_r%03d.pkl" % (side["iter"], r) for r in range(3)]
+    assert side["phase"] == "shear" and side["ts_rows"] == 3
+    assert sorted(p.name for p in run_dir.glob("checkpoint_replay_*")) == side["replay"]
     assert len(side["tracker"]["alive"]) == m["n_bonds"] - side["tracker"]["counts"][0] - side["tracker"]["counts"][1]
     summ, ts, cr = _resume_copy(run_dir, tmp_path / "resumed_mpi", 2)
     assert summ["status"] == "ok" and summ["resumed"] == 1 and summ["mpi"]["n_balls_end"] == m["n_balls"]
@@ -180,6 +181,7 @@ def test_mpi_checkpoint_resumes_the_same_run(short_runs, tmp_path):
     assert np.allclose(ts.shear_stress_kpa, ts_m.shear_stress_kpa, rtol=1e-4, atol=0.01)
     assert np.allclose(ts.normal_stress_kpa, ts_m.normal_stress_kpa, rtol=1e-4, atol=0.01)
     assert len(cr) == len(cr_m) and summ["cracks_by_moment"] == m["cracks_by_moment"]
+    assert summ["contacts_patched"] == m["contacts_patched"] > 0   # counted on every rank, summed
 
 
 def test_mpi_checkpoint_resumes_serially_and_serial_checkpoint_under_mpi(short_runs, tmp_path):

@@ -98,7 +98,7 @@ class DstState:
         default_factory=lambda: {"tracker": 0.0, "patcher": 0.0, "checks": 0.0})
     energy_consolidation: dict | None = None
     # O.iter and O.time of YADE cannot be set: after a resume from a replay checkpoint
-    # (checkpoint_replay_<step>.pkl, written under MPI) the run's step and time are these plus YADE's
+    # (checkpoint_replay_<step>_r<rank>.pkl, written under MPI) the run's step and time are these plus YADE's
     iter_offset: int = 0
     time_offset_s: float = 0.0
 
@@ -413,14 +413,15 @@ class Controls:
         if WORLD.active:
             self.mpi_checkpoint()
             return
-        sc.save_checkpoint(RUN_DIR, self.st.to_json())
+        sc.save_checkpoint(RUN_DIR, self.st.to_json(), sim_iter(self.st), sim_time(self.st))
         self.st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
 
     def mpi_checkpoint(self):
         """A checkpoint of a distributed scene (collective): rank 0 gathers every rank's bodies
         and interactions (:func:`srm_common.scene_replay`) and writes them as a replay of the
-        scene saved before the split (``checkpoint_replay_<step>.pkl``), with the alive bonds and the
-        summed crack counters in ``checkpoint.json``. YADE 2023.02a cannot merge a scene with
+        scene saved before the split: each rank writes its own part
+        (``checkpoint_replay_<step>_r<rank>.pkl``), rank 0 then ``checkpoint.json`` with their
+        names, the alive bonds and the summed crack and patch counters. YADE 2023.02a cannot merge a scene with
         clumps (docs/mpi/merge_aborts_on_clumps.py), hence the replay."""
         st = self.st
         if st.phase == "consolidation" and st.consolidation_steps == 0:
@@ -433,11 +434,14 @@ class Controls:
                 index = {tuple(map(int, p)): k for k, p in enumerate(st.bond_pairs)}
                 st.tracker = {"alive": sorted(index[tuple(map(int, p))] for p in pairs),
                               "counts": counts, "moment_breaks": n_moment}
+        patched = int(WORLD.allsum(st.n_patched))  # each rank counts its own patches
         rank = WORLD.rank
-        parts = WORLD.gather([sc.scene_replay(WORLD.n_bodies_serial,
-                                              owns=lambda b: b.subdomain == rank and not b.isSubdomain)])
+        part = sc.scene_replay(WORLD.n_bodies_serial, owns=lambda b: b.subdomain == rank and not b.isSubdomain)
+        names = WORLD.gather([sc.write_replay_part(RUN_DIR, part, sim_iter(st), rank)])
         if WORLD.is_root:
-            st.last_checkpoint = sc.write_replay(RUN_DIR, parts, st.to_json(), sim_iter(st), sim_time(st))
+            state = dict(st.to_json(), n_patched=patched,
+                         last_checkpoint=os.path.join(RUN_DIR, "checkpoint.json"))
+            st.last_checkpoint = sc.write_replay_index(RUN_DIR, sorted(names), state, sim_iter(st), sim_time(st))
 
     def patch(self):
         if self.patcher is not None:
@@ -454,6 +458,10 @@ class Controls:
             t0 = time.time()
             self.patch()
             cost["patcher"] += time.time() - t0
+        if self.e_start is None and step >= 1 and st.locked_elastic_energy_j >= 0:
+            # a resumed run: the energy stored at the run's first step, not at the resume's
+            self.e_start = st.locked_elastic_energy_j
+            self.limits["ke_max"] += self.e_start
         if self.e_start is None and step >= 1:
             # energy is not created: the kinetic energy may reach what the packing stores at its
             # start (a sample balanced under a locked-in stress, soil.protocol paper) on top of
@@ -814,13 +822,14 @@ def run():
             side = sc.load_checkpoint(RUN_DIR)
             replay = side.pop("replay", None)
             replay = sc.read_replay(RUN_DIR, replay) if replay else None
+            it, tm = side.get("iter", 0), side.get("time", 0.0)  # the run's step and time
             for k in ("scene", "iter", "time", "saved_utc"):
                 side.pop(k, None)
             st = DstState.from_json(side)
             st.resumed += 1
             if replay:  # a checkpoint written under MPI: the start scene + its replay
-                it, tm = sc.apply_replay(replay)
-                st.iter_offset, st.time_offset_s = it - int(O.iter), tm - float(O.time)
+                sc.apply_replay(replay)
+                st.iter_offset, st.time_offset_s = int(it) - int(O.iter), float(tm) - float(O.time)
         else:
             st = build_scene(spec)
             replay = None
@@ -828,6 +837,8 @@ def run():
             if resumed and replay is None and (st.phase != "consolidation" or st.consolidation_steps):
                 # a serial mid-run checkpoint: its interactions, put back after the split
                 replay = sc.scene_replay(len(O.bodies))
+            if resumed and not WORLD.is_root:
+                st.n_patched = 0  # the count so far, on rank 0 only (summed at the end)
             if WORLD.is_root and not resumed:  # the only checkpoint of an MPI run: before the split
                 sc.save_checkpoint(RUN_DIR, st.to_json())
                 st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")

@@ -615,24 +615,30 @@ class EnergyBook:
 
 
 # --------------------------------------------------------------------------- checkpoints
-#: the replay of a checkpoint written under MPI (:func:`write_replay`), beside checkpoint.json;
-#: one file per checkpoint (``%`` the run's step), so that checkpoint.json never names a newer one
-REPLAY_SCENE = "checkpoint_replay_%09d.pkl"
+#: one rank's part of a checkpoint written under MPI (:func:`write_replay_part`): new names at
+#: every checkpoint (the run's step, the rank), so that checkpoint.json never names a newer one
+REPLAY_PART = "checkpoint_replay_%09d_r%03d.pkl"
 
 
-def _remove_replays(run_dir, keep=None):
+def _remove_replays(run_dir, keep=()):
+    """Remove every replay part (and a part's temporary file) not in ``keep``."""
     for name in os.listdir(run_dir):
-        if name.startswith("checkpoint_replay_") and name.endswith(".pkl") and name != keep:
+        if name.startswith("checkpoint_replay_") and (name.endswith(".pkl") or name.endswith(".pkl.tmp")) \
+                and name not in keep:
             os.remove(os.path.join(run_dir, name))
 
 
-def save_checkpoint(run_dir, state):
-    """``O.save`` the scene and write the JSON side-car (Python state); return the scene path."""
+def save_checkpoint(run_dir, state, sim_iter=None, sim_time=None):
+    """``O.save`` the scene and write the JSON side-car (Python state); return the scene path.
+
+    ``sim_iter``, ``sim_time``: the run's step and time for the side-car (default YADE's
+    ``O.iter``, ``O.time``; they differ after a resume from a replay)."""
     scene = os.path.join(run_dir, "checkpoint.yade.gz")
     tmp = os.path.join(run_dir, "checkpoint.tmp.yade.gz")
     O.save(tmp)
     os.replace(tmp, scene)
-    state = dict(state, scene="checkpoint.yade.gz", iter=O.iter, time=O.time,
+    state = dict(state, scene="checkpoint.yade.gz", iter=int(O.iter if sim_iter is None else sim_iter),
+                 time=float(O.time if sim_time is None else sim_time),
                  saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
     write_json(os.path.join(run_dir, "checkpoint.json"), state)
     _remove_replays(run_dir)  # replays (MPI) of an older checkpoint
@@ -671,19 +677,51 @@ def scene_replay(n_bodies, owns=None):
     return {"bodies": bodies, "interactions": inters}
 
 
-def write_replay(run_dir, parts, state, sim_iter, sim_time):
-    """Write a checkpoint as a replay of the start scene: ``checkpoint_replay_<step>.pkl`` (the
-    merged ``parts`` of :func:`scene_replay`) and ``checkpoint.json`` (``state`` + its name).
-
-    ``checkpoint.yade.gz`` stays the scene of the start (written before the MPI split):
-    :func:`apply_replay` puts every body and interaction of the replay back into it. The
-    replay is written first, under a new name, then ``checkpoint.json`` (atomically), then the
-    older replays are removed: a run killed at any point leaves a consistent pair.
-    """
+def write_replay_part(run_dir, part, sim_iter, rank):
+    """Write one rank's :func:`scene_replay` as ``checkpoint_replay_<step>_r<rank>.pkl``
+    (temporary file + rename); return its name. Each rank writes its own part: no gather of
+    the scene through rank 0 (mpi4py's pickled messages stop at 2 GiB)."""
     import pickle
 
-    bodies, inters, seen = {}, [], set()
-    for part in parts:
+    name = REPLAY_PART % (int(sim_iter), int(rank))
+    path = os.path.join(run_dir, name)
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as fh:
+        pickle.dump(dict(part, dt=float(O.dt)), fh, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+    return name
+
+
+def write_replay_index(run_dir, names, state, sim_iter, sim_time):
+    """After every rank wrote its part: ``checkpoint.json`` (``state``, ``replay`` = the parts'
+    names), atomically, then the older parts are removed; return the side-car's path.
+
+    ``checkpoint.yade.gz`` stays the scene of the start (written before the MPI split):
+    :func:`apply_replay` puts every body and interaction of the parts back into it. A run
+    killed at any point leaves a checkpoint.json whose parts all exist.
+    """
+    side = dict(state, scene="checkpoint.yade.gz", replay=list(names), iter=int(sim_iter),
+                time=float(sim_time), saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+    path = os.path.join(run_dir, "checkpoint.json")
+    write_json(path, side)
+    _remove_replays(run_dir, keep=set(names))
+    return path
+
+
+def read_replay(run_dir, names):
+    """The merged parts of a replay checkpoint (:func:`write_replay_part`): ``bodies``,
+    ``interactions`` (an interaction between two subdomains, saved by both, once) and ``dt``."""
+    import pickle
+
+    bodies, inters, seen, dt = {}, [], set(), None
+    for name in ([names] if isinstance(names, str) else names):
+        path = os.path.join(run_dir, name)
+        if not os.path.isfile(path):
+            raise SpecError("checkpoint.json names %s, which is missing: the checkpoint is incomplete; "
+                            "resume from an earlier copy of the run directory or start afresh" % path)
+        with open(path, "rb") as fh:
+            part = pickle.load(fh)
+        dt = part["dt"]
         for bid, st in part["bodies"]:
             bodies.setdefault(int(bid), st)
         for id1, id2, g, ph, age in part["interactions"]:
@@ -691,31 +729,7 @@ def write_replay(run_dir, parts, state, sim_iter, sim_time):
             if key not in seen:
                 seen.add(key)
                 inters.append((int(id1), int(id2), g, ph, int(age)))
-    data = {"bodies": sorted(bodies.items()), "interactions": inters, "iter": int(sim_iter),
-            "time": float(sim_time), "dt": float(O.dt)}
-    name = REPLAY_SCENE % int(sim_iter)
-    path = os.path.join(run_dir, name)
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as fh:
-        pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
-    os.replace(tmp, path)
-    side = dict(state, scene="checkpoint.yade.gz", replay=name, iter=int(sim_iter),
-                time=float(sim_time), saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
-    write_json(os.path.join(run_dir, "checkpoint.json"), side)
-    _remove_replays(run_dir, keep=name)
-    return path
-
-
-def read_replay(run_dir, name):
-    """The data of a replay checkpoint (:func:`write_replay`)."""
-    import pickle
-
-    path = os.path.join(run_dir, name)
-    if not os.path.isfile(path):
-        raise SpecError("checkpoint.json names %s, which is missing: the checkpoint is incomplete; "
-                        "resume from an earlier copy of the run directory or start afresh" % path)
-    with open(path, "rb") as fh:
-        return pickle.load(fh)
+    return {"bodies": sorted(bodies.items()), "interactions": inters, "dt": dt}
 
 
 def _restore_interaction(id1, id2, g, ph, age):
@@ -728,14 +742,14 @@ def _restore_interaction(id1, id2, g, ph, age):
 
 
 def apply_replay(data):
-    """Put a replay (:func:`read_replay`) into the loaded start scene; return its (iter, time).
+    """Put a replay (:func:`read_replay`) into the loaded start scene.
 
     Every saved body gets its state back (position, orientation, velocities, reference
     state); the interactions are rebuilt from the saved list only (``utils.createInteraction``
     at the saved positions, then the saved geometry and physics: forces, moments, bond
     strengths, broken flags) and their age, so a bond broken before the save stays broken
     and a contact keeps its shear history. ``O.iter`` and ``O.time`` cannot be set in YADE:
-    the caller keeps the offsets.
+    the caller keeps the offsets (checkpoint.json has the run's step and time).
     """
     for bid, st in data["bodies"]:
         O.bodies[bid].state.updateAttrs(st)
@@ -743,7 +757,6 @@ def apply_replay(data):
     for rec in data["interactions"]:
         _restore_interaction(*rec)
     O.dt = data["dt"]
-    return int(data["iter"]), float(data["time"])
 
 
 def restore_split_interactions(data, is_local):

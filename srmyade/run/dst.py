@@ -54,7 +54,7 @@ def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: fl
 
     ``mpi`` worker ranks resume under MPI. Any checkpoint resumes either way: a serial one
     (``O.save``) or one written under MPI (a replay of the start scene,
-    ``checkpoint_replay_<step>.pkl``; docs/yade.md, *Checkpoint / resume under MPI*).
+    ``checkpoint_replay_<step>_r<rank>.pkl``; docs/yade.md, *Checkpoint / resume under MPI*).
 
     Raises
     ------
