@@ -409,39 +409,38 @@ class Controls:
         """Save scene + side-car; the bond set is brought up to date first so that it is exact."""
         if self.tracker is not None:
             self.track_cracks(d, phase)
-            self.st.tracker = self.tracker.state()
         if WORLD.active:
             self.mpi_checkpoint()
             return
+        if self.tracker is not None:
+            self.st.tracker = self.tracker.state()
         sc.save_checkpoint(RUN_DIR, self.st.to_json(), sim_iter(self.st), sim_time(self.st))
         self.st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.yade.gz")
 
     def mpi_checkpoint(self):
-        """A checkpoint of a distributed scene (collective): rank 0 gathers every rank's bodies
-        and interactions (:func:`srm_common.scene_replay`) and writes them as a replay of the
-        scene saved before the split: each rank writes its own part
-        (``checkpoint_replay_<step>_r<rank>.pkl``), rank 0 then ``checkpoint.json`` with their
-        names, the alive bonds and the summed crack and patch counters. YADE 2023.02a cannot merge a scene with
-        clumps (docs/mpi/merge_aborts_on_clumps.py), hence the replay."""
+        """A checkpoint of a distributed scene (collective), as a replay of the scene saved
+        before the split: each rank writes its own bodies and interactions
+        (:func:`srm_common.scene_replay`) to ``checkpoint_replay_<step>_r<rank>.pkl``; rank 0
+        then writes ``checkpoint.json`` with their names, the alive bonds and the summed crack
+        and patch counters. YADE 2023.02a cannot merge a scene with clumps
+        (docs/mpi/merge_aborts_on_clumps.py), hence the replay."""
         st = self.st
         if st.phase == "consolidation" and st.consolidation_steps == 0:
             return  # the scene written before the split is this state
         if self.tracker is not None:
             pairs = WORLD.gather([self.tracker.pairs[k] for k in self.tracker.alive])
-            counts = self.counts()
-            n_moment = int(WORLD.allsum(self.tracker.n_moment))
+            state = self.tracker_state()  # the counters summed over the ranks
             if WORLD.is_root:
                 index = {tuple(map(int, p)): k for k, p in enumerate(st.bond_pairs)}
-                st.tracker = {"alive": sorted(index[tuple(map(int, p))] for p in pairs),
-                              "counts": counts, "moment_breaks": n_moment}
+                st.tracker = dict(state, alive=sorted(index[tuple(map(int, p))] for p in pairs))
         patched = int(WORLD.allsum(st.n_patched))  # each rank counts its own patches
         rank = WORLD.rank
         part = sc.scene_replay(WORLD.n_bodies_serial, owns=lambda b: b.subdomain == rank and not b.isSubdomain)
         names = WORLD.gather([sc.write_replay_part(RUN_DIR, part, sim_iter(st), rank)])
         if WORLD.is_root:
-            state = dict(st.to_json(), n_patched=patched,
-                         last_checkpoint=os.path.join(RUN_DIR, "checkpoint.json"))
-            st.last_checkpoint = sc.write_replay_index(RUN_DIR, sorted(names), state, sim_iter(st), sim_time(st))
+            st.last_checkpoint = os.path.join(RUN_DIR, "checkpoint.json")
+            sc.write_replay_index(RUN_DIR, sorted(names), dict(st.to_json(), n_patched=patched),
+                                  sim_iter(st), sim_time(st))
 
     def patch(self):
         if self.patcher is not None:
@@ -458,19 +457,16 @@ class Controls:
             t0 = time.time()
             self.patch()
             cost["patcher"] += time.time() - t0
-        if self.e_start is None and step >= 1 and st.locked_elastic_energy_j >= 0:
-            # a resumed run: the energy stored at the run's first step, not at the resume's
-            self.e_start = st.locked_elastic_energy_j
-            self.limits["ke_max"] += self.e_start
         if self.e_start is None and step >= 1:
             # energy is not created: the kinetic energy may reach what the packing stores at its
             # start (a sample balanced under a locked-in stress, soil.protocol paper) on top of
-            # the boundary-work allowance, but not more
-            e = sc.elastic_energy()
-            self.e_start = float(WORLD.allsum(e)) if WORLD.active else e
-            self.limits["ke_max"] += self.e_start
+            # the boundary-work allowance, but not more; a resumed run keeps the store measured
+            # at the run's first step
             if st.locked_elastic_energy_j < 0:
-                st.locked_elastic_energy_j = self.e_start
+                e = sc.elastic_energy()
+                st.locked_elastic_energy_j = float(WORLD.allsum(e)) if WORLD.active else e
+            self.e_start = st.locked_elastic_energy_j
+            self.limits["ke_max"] += self.e_start
         if step % every["check_interval_steps"] == 0:
             t0 = time.time()
             why = (srm_mpi.check_divergence(WORLD, self.limits) if WORLD.active

@@ -646,7 +646,7 @@ def save_checkpoint(run_dir, state, sim_iter=None, sim_time=None):
 
 
 def scene_replay(n_bodies, owns=None):
-    """The dynamic state this process holds, for :func:`write_replay` / :func:`apply_replay`.
+    """The dynamic state this process holds, for :func:`write_replay_part` / :func:`apply_replay`.
 
     Parameters
     ----------
@@ -714,7 +714,7 @@ def read_replay(run_dir, names):
     import pickle
 
     bodies, inters, seen, dt = {}, [], set(), None
-    for name in ([names] if isinstance(names, str) else names):
+    for name in names:
         path = os.path.join(run_dir, name)
         if not os.path.isfile(path):
             raise SpecError("checkpoint.json names %s, which is missing: the checkpoint is incomplete; "

@@ -287,7 +287,7 @@ def _iterate_gap_plane(filled: np.ndarray, sp: np.ndarray, centre: np.ndarray, n
         refined = _crease_gap_plane(filled, sp, c, n, radius_mm)
         if refined is None:
             return None
-        turn = float(np.degrees(np.arccos(min(1.0, abs(float(refined[1] @ n))))))
+        turn = _normal_angle_deg(refined[1], n)
         c, n = refined
         if turn < converged_deg:
             return c, n
@@ -498,6 +498,11 @@ def _plane_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c = points.mean(axis=0)
     _w, v = np.linalg.eigh(np.cov((points - c).T))
     return c, v[:, 0]
+
+
+def _normal_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle (degrees, 0-90) between the planes of unit normals ``a`` and ``b`` (sign-blind)."""
+    return float(np.degrees(np.arccos(min(1.0, abs(float(a @ b))))))
 
 
 def _planar_fit(points: np.ndarray, min_points: int = 12) -> tuple[np.ndarray, np.ndarray] | None:
@@ -715,8 +720,7 @@ def _surface_crossing_point(grey: np.ndarray, level: float, regions: np.ndarray,
     if len(rim) < min_points:
         return None
     rim = np.asarray(rim)
-    own = _plane_fit(rim)[1]
-    if np.degrees(np.arccos(min(1.0, abs(float(own @ normal))))) > max_tilt_deg:
+    if _normal_angle_deg(_plane_fit(rim)[1], normal) > max_tilt_deg:
         return None
     return rim.mean(axis=0)
 
@@ -736,7 +740,7 @@ def _patch_crossing(q: np.ndarray, patch_a: tuple, patch_b: tuple, radius_mm: fl
             return None
         planes.append(_plane_fit(pts[near]))
     (ca, na), (cb, nb) = planes
-    if np.degrees(np.arccos(min(1.0, abs(float(na @ nb))))) < min_dihedral_deg:
+    if _normal_angle_deg(na, nb) < min_dihedral_deg:
         return None
     line = np.cross(na, nb)
     line /= np.linalg.norm(line)
