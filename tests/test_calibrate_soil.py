@@ -137,7 +137,12 @@ def test_resume_skips_finished_evaluations(tmp_path):
     again = FakeDST()
     s2 = calibrate_soil(_cfg(), tmp_path, quick=True, runner=again)
     assert len(again.calls) == 4  # only the missing ones ran
-    assert again.calls == first.calls[-4:]
+    # the DSTs run on two threads: rows land in the order they finish, so compare as sets
+    removed = list(csv.DictReader([lines[0]] + lines[-4:]))
+    missing = sorted((float(r["friction"]), float(r["rolling"]), float(r["normal_stress_kpa"]))
+                     for r in removed)
+    assert np.allclose(sorted(again.calls), missing, rtol=1e-6, atol=0)
+    assert len(first.calls) == 12
     assert s2["achieved"]["friction"] == s1["achieved"]["friction"]
     assert s2["achieved"]["rolling"] == s1["achieved"]["rolling"]
     assert len(read_evaluations(path)) == 12
@@ -248,7 +253,9 @@ def test_an_older_evaluations_file_resumes_and_gains_the_modulus_column(tmp_path
         w.writerows(old[:-3])
     again = FakeDST()
     calibrate_soil(_cfg(), tmp_path, quick=True, runner=again)
-    assert again.calls == first.calls[-3:]
+    missing = sorted((float(r["friction"]), float(r["rolling"]), float(r["normal_stress_kpa"]))
+                     for r in old[-3:])   # rows land in the order the two threads finish them
+    assert np.allclose(sorted(again.calls), missing, rtol=1e-6, atol=0)
     with path.open() as fh:
         rows = list(csv.DictReader(fh))
     assert tuple(rows[0].keys()) == EVAL_COLUMNS and len(rows) == len(old)
