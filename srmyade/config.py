@@ -331,6 +331,9 @@ class MaterialsConfig:
     bond_law: BondLawConfig = field(default_factory=BondLawConfig)
     calibration_overrides: list[str] = f([], doc="set at load: calibrated keys the config itself "
                                                  "sets (they win over the calibration file)")
+    calibration_not_applied: list[str] = f([], doc="set at load: shipped calibrations that do not "
+                                                   "hold for this config and why (another soil "
+                                                   "radius): their section keeps Table 3")
     soil: Material = field(default_factory=lambda: Material(1850.0, 0.2, 10.0, 0.5, 0.5, 0.05))
     block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.0, 1.5, 1.5))
     soil_block: Material = field(default_factory=lambda: Material(2500.0, 0.2, 110.0, 0.5, 0.65, 0.10))
@@ -799,13 +802,17 @@ def load_config(source: str | Path | dict | None = None, *, preset: str | None =
     for layer in layers:
         data = _deep_merge(data, layer)
     overlay = calibration_overlay(data)
-    if overlay:  # calibration over the preset, the config's own keys over the calibration
+    notes = (overlay.get("materials") or {}).pop("calibration_not_applied", [])
+    if overlay.get("materials"):  # calibration over the preset, the config's own keys over it
         data = _deep_merge(preset_data, overlay)
         for layer in layers:
             data = _deep_merge(data, layer)
-        data["materials"]["calibration_overrides"] = sorted(
-            f"materials.{sec}.{k}" for layer in layers for sec, keys in overlay["materials"].items()
-            for k in ((layer.get("materials") or {}).get(sec) or {}) if k in keys)
+    # set at load only (a config dump read back does not carry stale ones)
+    applied = (overlay.get("materials") or {}).items()
+    data.setdefault("materials", {})["calibration_overrides"] = sorted(
+        f"materials.{sec}.{k}" for layer in layers for sec, keys in applied
+        for k in ((layer.get("materials") or {}).get(sec) or {}) if k in keys)
+    data["materials"]["calibration_not_applied"] = list(notes)
     return _build(Config, data)
 
 
@@ -848,6 +855,7 @@ def calibration_overlay(data: dict) -> dict:
     if mats.get("profile") != "calibrated":
         return {}
     out: dict = {}
+    notes: list[str] = []
     for section, keys in _CALIBRATION_KEYS.items():
         path = calibration_file(section, mats.get(f"calibration_{section}"))
         if path is None:
@@ -856,9 +864,6 @@ def calibration_overlay(data: dict) -> dict:
         if not isinstance(cal, dict) or section not in cal:
             raise ConfigError(f"{path}: not a {section} calibration file (no `{section}:` section); "
                               f"write one with `srmyade calibrate {section}`")
-        for k in keys:
-            if k in cal:
-                out[k] = dict(cal[k])
         if section == "block":
             k_cal = (cal.get("calibration") or {}).get("rmax_over_D")
             k_cfg = (data.get("block_balls") or {}).get("rmax_over_D")
@@ -869,7 +874,67 @@ def calibration_overlay(data: dict) -> dict:
                     f"{1 / float(k_cfg):.0f}); bond strengths do not carry across resolutions: "
                     f"calibrate at this resolution (`srmyade calibrate block --config CFG`) or "
                     f"use materials.profile: table3")
+        if section == "soil" and (other := _other_soil_radius(cal, data)):
+            if mats.get("calibration_soil"):
+                raise ConfigError(
+                    f"materials.calibration_soil = {path}: {other}; the soil's c and phi do not "
+                    f"carry across ball sizes: calibrate at this size (`srmyade calibrate soil "
+                    f"--config CFG --out DIR`) or use materials.profile: table3")
+            # the shipped default does not hold here: Table 3's soil, and the label says why
+            notes.append(f"soil: table3 (srmyade/presets/{path.name} not applied: {other})")
+            continue
+        for k in keys:
+            if k in cal:
+                out[k] = dict(cal[k])
+    if notes:
+        out["calibration_not_applied"] = notes
     return {"materials": out} if out else {}
+
+
+def _other_soil_radius(cal: dict, data: dict) -> str | None:
+    """Why a soil calibration file does not hold for this config's soil balls (None: it does).
+    A soil calibration holds for the radii it was made with: c and φ of a packing depend on the
+    ball size (box-to-ball ratio, contact stiffness E* r). Files without the record pass."""
+    r_cal = (cal.get("calibration") or {}).get("soil_radius_mm")
+    r_cfg = (data.get("soil") or {}).get("radius_mm")
+    if not (isinstance(r_cal, list) and isinstance(r_cfg, list) and r_cal and r_cfg):
+        return None  # no record, or a malformed radius that _build reports
+    try:
+        lo, hi = min(float(r) for r in r_cfg), max(float(r) for r in r_cfg)
+    except (TypeError, ValueError):
+        return None
+    if soil_radii_match(r_cal, lo, hi):
+        return None
+    return (f"calibrated with soil balls of r {_radii(r_cal)} mm, soil.radius_mm is "
+            f"{[float(r) for r in r_cfg]}")
+
+
+def _radii(r) -> str:
+    return f"{min(map(float, r)):.2f}-{max(map(float, r)):.2f}"
+
+
+def soil_radii_match(r_cal, r_min: float, r_max: float, rel_tol: float = 1e-9) -> bool:
+    """Whether soil balls of radii ``r_min``..``r_max`` are those a soil calibration of
+    ``calibration.soil_radius_mm = r_cal`` was made with (within ``rel_tol`` of its range)."""
+    lo, hi = min(map(float, r_cal)), max(map(float, r_cal))
+    return lo * (1 - rel_tol) <= r_min <= r_max <= hi * (1 + rel_tol)
+
+
+def soil_calibration_note(mats: MaterialsConfig, r_min_mm: float, r_max_mm: float,
+                          rel_tol: float = 0.02) -> str | None:
+    """A note for the materials label when the applied soil calibration was made with other
+    soil balls than a sample's (``r_min_mm``..``r_max_mm``, measured); None when it holds, when
+    the profile is ``table3`` or when the soil keeps Table 3's numbers."""
+    if mats.profile != "calibrated" or any(n.startswith("soil:") for n in mats.calibration_not_applied):
+        return None
+    path = calibration_file("soil", mats.calibration_soil)
+    if path is None:
+        return None
+    r_cal = ((_read_yaml(path) or {}).get("calibration") or {}).get("soil_radius_mm")
+    if not isinstance(r_cal, list) or soil_radii_match(r_cal, r_min_mm, r_max_mm, rel_tol):
+        return None
+    return (f"the sample's soil balls (r {r_min_mm:.2f}-{r_max_mm:.2f} mm) are not those the soil "
+            f"was calibrated with (r {_radii(r_cal)} mm): its c and phi do not hold for them")
 
 
 def materials_profile_label(mats: MaterialsConfig) -> str:
@@ -881,7 +946,9 @@ def materials_profile_label(mats: MaterialsConfig) -> str:
     for section in CALIBRATED_SECTIONS:
         given = getattr(mats, f"calibration_{section}")
         p = calibration_file(section, given)
-        parts.append(f"{section}: " + (str(p) if given else f"srmyade/presets/{p.name}" if p else "table3"))
+        skipped = [n for n in mats.calibration_not_applied if n.startswith(f"{section}:")]
+        parts.append(skipped[0] if skipped else f"{section}: " + (
+            str(p) if given else f"srmyade/presets/{p.name}" if p else "table3"))
     label = "calibrated (" + "; ".join(parts) + ")"
     if mats.calibration_overrides:
         label += " overridden by the config: " + ", ".join(mats.calibration_overrides)

@@ -114,6 +114,7 @@ def test_calibrate_soil_outputs(tmp_path):
     assert doc["soil"]["young_mpa"] == 10.0 and doc["soil"]["bond_shear_mpa"] == 0.0
     c = doc["calibration"]
     assert c["test"] == "soil_dst" and c["evaluations"] == 4 and c["box_diameter_mm"] == 60.0
+    assert c["soil_radius_mm"] == [2.4, 2.5] and c["shear_strain"] == 0.1
     assert c["achieved"]["cohesion_kpa"] == pytest.approx(20.8, abs=1e-3)
     assert c["achieved"]["friction_deg"] == pytest.approx(29.6, abs=1e-3)
     assert c["target"] == {"cohesion_kpa": 20.8, "friction_deg": 29.6, "cohesion_tol_kpa": 3.0,
@@ -290,3 +291,56 @@ def test_an_older_cache_keeps_its_modulus_when_the_modulus_is_tuned(tmp_path):
     assert {c[2] for c in again.calls} == {15.0} and len(again.calls) == 3  # only the fd in E* ran
     rows = read_evaluations(path)
     assert sorted(r["young_mpa"] for r in rows) == [10.0] * 6 + [15.0] * 3
+
+
+# --------------------------------------------------------------------------- the shipped calibration
+def test_the_paper_preset_carries_the_shipped_soil_calibration():
+    from importlib import resources
+
+    from srmyade.config import materials_profile_label
+
+    shipped = yaml.safe_load(resources.files("srmyade.presets").joinpath("calibrated_soil.yaml")
+                             .read_text())
+    paper = load_config("paper")
+    for k, v in shipped["soil"].items():
+        assert getattr(paper.materials.soil, k) == v, k
+    rec = shipped["calibration"]
+    assert rec["soil_radius_mm"] == paper.soil.radius_mm == [4.8, 5.0]
+    # what it was calibrated to, and that it met the lab's tolerances on its own box
+    assert abs(rec["achieved"]["cohesion_kpa"] - 20.8) <= 3.0
+    assert abs(rec["achieved"]["friction_deg"] - 29.6) <= 1.5
+    label = materials_profile_label(paper.materials)
+    assert "soil: srmyade/presets/calibrated_soil.yaml" in label
+    assert paper.materials.calibration_not_applied == []
+    # table3 keeps the raw numbers
+    t3 = load_config({"materials": {"profile": "table3"}}).materials.soil
+    assert (t3.friction, t3.rolling, t3.young_mpa) == (0.5, 0.05, 10.0)
+
+
+def test_another_soil_radius_keeps_table3_soil_and_says_why():
+    from srmyade.config import materials_profile_label
+
+    cfg = load_config("paper", overrides={"soil": {"radius_mm": [2.4, 2.5]}})
+    t3 = load_config({"materials": {"profile": "table3"}}).materials
+    assert cfg.materials.soil == t3.soil
+    assert cfg.materials.block == load_config("paper").materials.block  # the block one still holds
+    label = materials_profile_label(cfg.materials)
+    assert "soil: table3 (srmyade/presets/calibrated_soil.yaml not applied: calibrated with soil " \
+           "balls of r 4.80-5.00 mm, soil.radius_mm is [2.4, 2.5])" in label
+
+
+def test_a_named_soil_calibration_must_match_the_soil_radius(tmp_path):
+    from srmyade.config import ConfigError, materials_profile_label
+
+    calibrate_soil(_cfg(), tmp_path, quick=True, runner=FakeDST())
+    f = tmp_path / "soil_calibration.yaml"
+    friction = yaml.safe_load(f.read_text())["soil"]["friction"]
+    # at its own ball size it is the soil of the calibrated profile
+    cfg = load_config("paper", overrides={"soil": {"radius_mm": [2.4, 2.5]},
+                                          "materials": {"calibration_soil": str(f)}})
+    assert cfg.materials.soil.friction == pytest.approx(friction) and friction != 0.5
+    assert f"soil: {f}" in materials_profile_label(cfg.materials)
+    # at another it is refused, with the fix
+    with pytest.raises(ConfigError, match=r"r 2.40-2.50 mm, soil.radius_mm is \[4.8, 5.0\].*"
+                                          r"calibrate soil"):
+        load_config("paper", overrides={"materials": {"calibration_soil": str(f)}})

@@ -28,7 +28,8 @@ def test_the_calibrated_profile_changes_only_what_the_calibration_file_sets():
     raw = dict(_leaves(_build(Config, load_preset_dict("paper"))))
     cal = dict(_leaves(load_config("paper")))
     changed = {k for k in raw if raw[k] != cal[k]}
-    assert changed == {"materials.block.bond_tensile_mpa", "materials.block.bond_shear_mpa"}
+    assert changed == {"materials.block.bond_tensile_mpa", "materials.block.bond_shear_mpa",
+                       "materials.soil.friction", "materials.soil.young_mpa", "materials.soil.rolling"}
 
 
 def test_paper_preset_sets_every_key():

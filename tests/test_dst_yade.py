@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -204,7 +205,19 @@ def test_kill_mid_shear_and_resume(soil_sample, soil_runs, tmp_path):
     side = json.loads((run_dir / "checkpoint.json").read_text())
     assert side["phase"] == "shear" and side["ts_rows"] >= 6
     assert not (run_dir / "summary.json").exists()
+    assert side["scene_token"] and not list(run_dir.glob("checkpoint*.tmp*"))
+    # a scene and a side-car of two different checkpoints are refused
+    bad = tmp_path / "not_a_pair"
+    shutil.copytree(run_dir, bad)
+    (bad / "checkpoint.json").write_text(json.dumps(dict(side, scene_token="1-other")))
+    with pytest.raises(YadeError, match="not a pair"):
+        resume_dst(bad, threads=THREADS, show_progress=False)
+    # a kill between the scene's rename and the side-car's: the resume finishes the rename
+    (run_dir / "checkpoint.json").rename(run_dir / "checkpoint.json.tmp")
+    (run_dir / "checkpoint.json").write_text(json.dumps(dict(side, scene_token="1-older",
+                                                             ts_rows=side["ts_rows"] - 1)))
     summ = resume_dst(run_dir, threads=THREADS, show_progress=False)
+    assert not (run_dir / "checkpoint.json.tmp").exists()
     assert summ["status"] == "ok" and summ["resumed"] == 1
     ts = pd.read_csv(ts_path)
     dd = np.diff(ts.shear_disp_mm)

@@ -14,9 +14,11 @@ from srmyade.run.export import export_dst, export_ucs, shear_velocity_from_inert
 from srmyade.run.materials import bond_force_limits, pfc_linear_kn, yade_kn, yade_materials
 from srmyade.run.synthetic import make_test_sample
 
+TABLE3 = {"materials": {"profile": "table3"}}  # the mapping of the paper's own numbers
+
 
 def test_linear_stiffness_matches_pfc_for_equal_balls():
-    mats = yade_materials(load_config("paper").materials)
+    mats = yade_materials(load_config(TABLE3).materials)
     r = 0.005
     for name, e_star in (("soil", 10e6), ("block", 110e6), ("soil_block", 110e6)):
         m = mats[name]
@@ -43,7 +45,7 @@ def test_bond_limits_equal_parallel_bond_strength_times_area():
 
 
 def test_rolling_and_friction_mapping():
-    mats = yade_materials(load_config("paper").materials)
+    mats = yade_materials(load_config(TABLE3).materials)
     assert mats["soil"]["eta_roll"] == pytest.approx(0.025)  # mu_r 0.05 / 2
     assert mats["clump"]["eta_roll"] == pytest.approx(0.05)  # Table 4 mu_r 0.10
     assert mats["block"]["eta_roll"] == 0.0
@@ -87,6 +89,14 @@ def test_export_writes_contract(sample_dir, tmp_path):
     assert num["shear_velocity"] == pytest.approx(v)
     assert spec["output"]["rotation_snapshots_mm"] == [1.0]
     assert "config" in spec["provenance"] and "versions" in spec["provenance"]
+    # the sample's soil balls (r 2.4-2.5 mm) are not the soil calibration's (r 4.8-5.0 mm): said
+    note = ("the sample's soil balls (r 2.40-2.50 mm) are not those the soil was calibrated with "
+            "(r 4.80-5.00 mm)")
+    assert spec["materials_profile"].startswith("calibrated (block: ") and note in spec["materials_profile"]
+    assert any(note in w for w in spec["warnings"])
+    t3 = json.loads((export_dst(sample_dir, tmp_path / "t3", variant="soil", normal_stress_kpa=150,
+                                cfg=load_config(TABLE3)) / "spec.json").read_text())
+    assert t3["materials_profile"] == "table3" and not any("soil balls" in w for w in t3.get("warnings", []))
     est = estimate_run(run, threads=2)
     assert est["shear_steps"] == math.ceil(num["shear_displacement"] / (v * est["timestep_s"]))
     assert "balls" in format_estimate(est)

@@ -96,7 +96,8 @@ def test_density_scaling_keeps_the_consolidated_column_and_raises_the_time_step(
     load (floor reaction = plate force + weight) within 1 %, with a larger time step."""
     runs = {}
     for on in (False, True):
-        cfg = load_config("paper", overrides={"dst": {
+        # Table 3's soil: the test balls (r 2.4-2.5 mm) are not the soil calibration's
+        cfg = load_config("paper", overrides={"materials": {"profile": "table3"}, "dst": {
             "record_interval_mm": 0.1, "shear_strain": 0.004, "density_scaling": on,
             "density_scaling_factor": 3.0, "consolidation_unbalanced": 0.01,
             "gravity_m_s2": 100.0}})  # a weight ~ 1/7 of the plate force, so a scaled weight would show

@@ -819,7 +819,7 @@ def run():
             replay = side.pop("replay", None)
             replay = sc.read_replay(RUN_DIR, replay) if replay else None
             it, tm = side.get("iter", 0), side.get("time", 0.0)  # the run's step and time
-            for k in ("scene", "iter", "time", "saved_utc"):
+            for k in ("scene", "iter", "time", "scene_token", "saved_utc"):
                 side.pop(k, None)
             st = DstState.from_json(side)
             st.resumed += 1

@@ -28,6 +28,7 @@ import math
 import os
 import sys
 import time
+import uuid
 
 import numpy as np
 import yade
@@ -618,6 +619,7 @@ class EnergyBook:
 #: one rank's part of a checkpoint written under MPI (:func:`write_replay_part`): new names at
 #: every checkpoint (the run's step, the rank), so that checkpoint.json never names a newer one
 REPLAY_PART = "checkpoint_replay_%09d_r%03d.pkl"
+CHECKPOINT_TAG = "srm_checkpoint"  # O.tags key of the checkpoint id (save_checkpoint)
 
 
 def _remove_replays(run_dir, keep=()):
@@ -635,14 +637,27 @@ def save_checkpoint(run_dir, state, sim_iter=None, sim_time=None):
     ``O.iter``, ``O.time``; they differ after a resume from a replay)."""
     scene = os.path.join(run_dir, "checkpoint.yade.gz")
     tmp = os.path.join(run_dir, "checkpoint.tmp.yade.gz")
+    side = os.path.join(run_dir, "checkpoint.json")
+    token = "%d-%s" % (O.iter, uuid.uuid4().hex)  # the pair's id: in the scene's tags and the side-car
+    O.tags[CHECKPOINT_TAG] = token
     O.save(tmp)
-    os.replace(tmp, scene)
     state = dict(state, scene="checkpoint.yade.gz", iter=int(O.iter if sim_iter is None else sim_iter),
-                 time=float(O.time if sim_time is None else sim_time),
+                 time=float(O.time if sim_time is None else sim_time), scene_token=token,
                  saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
-    write_json(os.path.join(run_dir, "checkpoint.json"), state)
+    # both written in full before either replaces the last pair: a kill while writing leaves the
+    # last checkpoint whole, a kill between the two renames is finished by load_checkpoint
+    with open(side + ".tmp", "w") as fh:
+        json.dump(_jsonable(state), fh, indent=2)
+        fh.write("\n")
+    os.replace(tmp, scene)
+    os.replace(side + ".tmp", side)
     _remove_replays(run_dir)  # replays (MPI) of an older checkpoint
     return scene
+
+
+def scene_token():
+    """The checkpoint id :func:`save_checkpoint` put in this scene's tags (None: none)."""
+    return O.tags[CHECKPOINT_TAG] if CHECKPOINT_TAG in O.tags.keys() else None
 
 
 def scene_replay(n_bodies, owns=None):
@@ -701,7 +716,8 @@ def write_replay_index(run_dir, names, state, sim_iter, sim_time):
     killed at any point leaves a checkpoint.json whose parts all exist.
     """
     side = dict(state, scene="checkpoint.yade.gz", replay=list(names), iter=int(sim_iter),
-                time=float(sim_time), saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+                time=float(sim_time), scene_token=scene_token(),  # the start scene's
+                saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
     path = os.path.join(run_dir, "checkpoint.json")
     write_json(path, side)
     _remove_replays(run_dir, keep=set(names))
@@ -797,6 +813,24 @@ def load_checkpoint(run_dir):
     with open(side) as fh:
         state = json.load(fh)
     O.load(os.path.join(run_dir, state["scene"]))
+    have = scene_token()
+    pending = side + ".tmp"
+    if os.path.isfile(pending):  # a save killed before its side-car's rename: finish it if whole
+        try:
+            with open(pending) as fh:
+                nxt = json.load(fh)
+        except ValueError:
+            nxt = None
+        if nxt is not None and have is not None and nxt.get("scene_token") == have:
+            os.replace(pending, side)
+            state = nxt
+        else:
+            os.remove(pending)
+    want = state.get("scene_token")
+    if want is not None and have != want:
+        raise SpecError("checkpoint.yade.gz (%s) and checkpoint.json (%s) are not a pair: the scene "
+                        "is not the one the side-car was written with; start the run afresh (delete "
+                        "checkpoint.*)" % (have, want))
     return state
 
 

@@ -236,12 +236,13 @@ def _box_cfg(cfg, diameter_mm: float, height_mm: float, friction: float | None =
     out.box.height_mm = float(height_mm)
     out.box.split_height_mm = None
     out.dst.record_interval_mm = cfg.calibrate_soil.record_interval_mm
-    if friction is not None:
-        out.materials.soil.friction = float(friction)
-    if rolling is not None:
-        out.materials.soil.rolling = float(rolling)
-    if young_mpa is not None:
-        out.materials.soil.young_mpa = float(young_mpa)
+    soil, changed = out.materials.soil, []
+    for key, value in (("friction", friction), ("rolling", rolling), ("young_mpa", young_mpa)):
+        if value is not None and float(value) != getattr(soil, key):
+            setattr(soil, key, float(value))
+            changed.append(f"materials.soil.{key}")
+    if changed and out.materials.profile == "calibrated":  # the label says the tuner set them
+        out.materials.calibration_overrides = sorted(set(out.materials.calibration_overrides) | set(changed))
     return out
 
 
@@ -439,6 +440,10 @@ def soil_calibration_yaml(cfg, best: dict, result: dict, plan: dict, n_dst: int)
                          "converged": bool(result["converged"]), "reason": result["reason"]},
             "box_diameter_mm": plan["box_diameter_mm"], "height_mm": plan["height_mm"],
             "normal_stresses_kpa": plan["normal_stresses_kpa"], "seeds": plan["seeds"],
+            # what the calibration holds for (calibration_overlay refuses another soil radius)
+            "soil_radius_mm": [float(r) for r in cfg.soil.radius_mm],
+            "inertial_number": float(cfg.dst.inertial_number),
+            "shear_strain": float(cfg.dst.shear_strain),
             "quick": plan["quick"], "evaluations": int(result["evaluations"]), "dst_runs": n_dst,
             "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
             "srmyade_version": software_versions()["srmyade"]},

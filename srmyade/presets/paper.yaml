@@ -124,11 +124,13 @@ sample:                     # Section 4.1
   compaction_max_iter: 200000  # compacted: step limit of the growth
 
 materials:                  # Tables 3 and 4
-  profile: calibrated       # block from srmyade/presets/calibrated_block.yaml (calibrate block);
-                            # soil: Table 3 until a soil calibration is shipped; table3 = raw numbers
+  profile: calibrated       # block from srmyade/presets/calibrated_block.yaml (calibrate block),
+                            # soil from srmyade/presets/calibrated_soil.yaml (calibrate soil; soil
+                            # r 4.8-5.0 mm only, else Table 3's soil); table3 = the raw numbers
   calibration_block: null   # profile calibrated: block_calibration.yaml (null = shipped)
   calibration_soil: null    # profile calibrated: soil_calibration.yaml (null = shipped, if any)
   calibration_overrides: [] # filled at load: calibrated keys this config sets itself
+  calibration_not_applied: [] # filled at load: shipped calibrations that do not hold here (why)
   bond_law:                 # how far YADE's CohFrict bond follows PFC's parallel bond (docs/calibration.md)
     friction_while_bonded: false  # PFC: an intact bond's shear strength has no Fn tan(phi) term
     moment_strength: true         # parallel-bond moment stiffness and moment terms in the criterion

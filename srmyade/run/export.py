@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srmyade.config import Config, materials_profile_label
+from srmyade.config import Config, materials_profile_label, soil_calibration_note
 from srmyade.errors import InputError
 from srmyade.pack.resolution import calibrated_rmax_over_D, calibration_warnings
 from srmyade.provenance import provenance, write_json
@@ -84,6 +84,16 @@ def _sample_stats(balls: dict, n_blocks: int) -> dict:
         "sample_height": float(np.max(balls["pos"][:, 2] + rad) - balls["box_floor_z"]),
         "has_blocks": bool(np.any(own >= 0)),
     }
+
+
+def _soil_note(cfg: Config, balls: dict) -> str | None:
+    """:func:`soil_calibration_note` for the sample's own soil balls: a warning when the applied
+    soil calibration was made with other radii (a sample built with another ``soil.radius_mm``)."""
+    soil = balls["owner"] == contract.SOIL
+    if not np.any(soil):
+        return None
+    r_mm = balls["radius"][soil] * 1e3
+    return soil_calibration_note(cfg.materials, float(r_mm.min()), float(r_mm.max()))
 
 
 SAMPLE_STATE_KEYS = ("soil_protocol", "porosity", "porosity_paper", "locked_in_mean_stress_kpa")
@@ -209,6 +219,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     v_from_i = shear_velocity_from_inertial(dst.inertial_number, height=st["sample_height"],
                                             diameter=st["d_mean"], density=rho, normal_stress_pa=sigma)
     v = dst.shear_velocity_m_s if dst.shear_velocity_m_s is not None else v_from_i
+    soil_note = _soil_note(cfg, balls)
     dampings = {round(cfg.materials.soil.damping, 9), round(cfg.materials.block.damping, 9),
                 round(cfg.materials.clump.damping, 9)}
     out = Path(out_dir)
@@ -218,7 +229,9 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     spec = {
         "spec_version": SPEC_VERSION, "test": "dst", "variant": variant,
         "normal_stress_kpa": float(normal_stress_kpa), "normal_stress_pa": sigma,
-        "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials), "materials": mats,
+        "sample": "sample.npz", "materials": mats,
+        "materials_profile": materials_profile_label(cfg.materials)
+        + (f"; warning: {soil_note}" if soil_note else ""),
         "box": {"ring_segments": dst.ring_segments},
         "numerics": {
             "timestep_safety": dst.timestep_safety, "damping": max(dampings),
@@ -249,9 +262,10 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
         "sample_stats": st,
         "provenance": provenance(cfg, sample=str(sample.resolve())),
     }
-    warnings = _warnings(st["resolution_policy"], [
+    warnings = _warnings(st["resolution_policy"], ([
         f"materials have different dampings {sorted(dampings)}; YADE's NewtonIntegrator has "
         f"one: using {max(dampings)}"] if len(dampings) > 1 else [])
+        + ([f"materials: {soil_note}"] if soil_note else []))
     if warnings:
         spec["warnings"] = warnings
     contract.check_spec(spec)
