@@ -425,22 +425,23 @@ class CalibrateBlockConfig:
 @dataclass
 class CalibrateSoilConfig:
     """``srmyade calibrate soil`` (docs/calibration.md, Soil): soil-only DSTs, friction and
-    rolling resistance tuned to the lab's c and phi (targets: ``paper.soil_lab_*``)."""
-    box_diameter_mm: float = f(196.0, lo=0, lo_open=True,
-                               doc="calibration box diameter (196 mm = 20 soil-ball diameters)")
+    E* (or rolling resistance) tuned to the lab's c and phi (targets: ``paper.soil_lab_*``).
+    The defaults are those of the shipped calibration (presets/calibrated_soil.yaml)."""
+    box_diameter_mm: float = f(220.5, lo=0, lo_open=True,
+                               doc="calibration box diameter (220.5 mm = 22.5 soil-ball diameters)")
     height_over_diameter: float = f(0.714, lo=0.1, hi=2.0,
                                     doc="sample height / box diameter (paper 400/560 = 0.714)")
-    seeds: list[int] = f([1], doc="soil-only samples (seeds) per box; every DST runs on each")
+    seeds: list[int] = f([1, 2], doc="soil-only samples (seeds) per box; every DST runs on each")
     friction_range: list[float] = f([0.1, 1.2], doc="soil friction coefficients the tuner may try")
     rolling_range: list[float] = f([0.0, 0.3], doc="soil rolling-resistance coefficients it may try")
     initial_step: list[float] = f([0.15, 0.05],
                                   doc="first finite-difference steps in friction and rolling")
-    second_parameter: str = f("rolling", doc="tuned with the friction: rolling (the rolling-"
+    second_parameter: str = f("young_mpa", doc="tuned with the friction: rolling (the rolling-"
                               "resistance coefficient) or young_mpa (the soil contact modulus E*, "
                               "docs/calibration.md: it moves c against phi)")
     young_range_mpa: list[float] = f([5.0, 100.0], doc="soil moduli E* (MPa) it may try "
                                      "(second_parameter young_mpa)")
-    young_step_mpa: float = f(5.0, lo=0, lo_open=True,
+    young_step_mpa: float = f(2.5, lo=0, lo_open=True,
                               doc="first finite-difference step in E* (MPa)")
     trust_radius: float = f(0.5, lo=0, hi=1, lo_open=True,
                             doc="largest step per iteration, fraction of each parameter range")
@@ -452,7 +453,7 @@ class CalibrateSoilConfig:
     quick_box_diameter_mm: float = f(98.0, lo=0, lo_open=True,
                                      doc="--quick: box diameter (98 mm = 10 soil-ball diameters)")
     quick_normal_stresses_kpa: list[float] = f([100.0, 300.0, 500.0], doc="--quick: normal stresses")
-    quick_max_evaluations: int = f(5, lo=1, doc="--quick: parameter sets evaluated at most")
+    quick_max_evaluations: int = f(8, lo=1, doc="--quick: parameter sets evaluated at most")
     workers: int = f(2, lo=1, doc="DSTs run at once (each yade -j1); 2 on this 2-core machine")
 
 

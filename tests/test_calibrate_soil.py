@@ -93,7 +93,9 @@ class FakeDST:
 
 
 def _cfg(**cal_over):
-    over = {"quick_max_evaluations": 5, "quick_box_diameter_mm": 60.0}
+    # the synthetic responses are functions of (friction, rolling): tune those (the preset's
+    # default second parameter is E*)
+    over = {"quick_max_evaluations": 5, "quick_box_diameter_mm": 60.0, "second_parameter": "rolling"}
     over.update(cal_over)
     return load_config("paper", overrides={"calibrate_soil": over,
                                            "soil": {"radius_mm": [2.4, 2.5]}})
@@ -159,6 +161,7 @@ def test_unreachable_target_cli_message(tmp_path, monkeypatch, capsys):
     cfg_file = tmp_path / "cfg.yaml"
     cfg_file.write_text(yaml.safe_dump({"soil": {"radius_mm": [2.4, 2.5]},
                                         "calibrate_soil": {"quick_box_diameter_mm": 60.0,
+                                                           "second_parameter": "rolling",
                                                            "quick_max_evaluations": 8}}))
     p = argparse.ArgumentParser()
     register_soil(p.add_subparsers())
@@ -217,7 +220,7 @@ class FakeStiffDST(FakeDST):
 def test_calibrate_friction_and_modulus(tmp_path):
     """``second_parameter: young_mpa``: the tuner moves friction and E* (rolling kept), the
     modulus is in every row, the run directories and the calibrated soil section."""
-    cfg = _cfg(second_parameter="young_mpa", young_range_mpa=[5.0, 60.0], quick_max_evaluations=6)
+    cfg = _cfg(second_parameter="young_mpa", young_range_mpa=[5.0, 60.0], young_step_mpa=5.0, quick_max_evaluations=6)
     cfg.materials.soil.friction, cfg.materials.soil.rolling = 0.4, 0.0
     fake = FakeStiffDST(stiff)
     s = calibrate_soil(cfg, tmp_path, quick=True, runner=fake)
@@ -273,7 +276,7 @@ def test_second_parameter_is_checked():
 def test_an_older_cache_keeps_its_modulus_when_the_modulus_is_tuned(tmp_path):
     """Rows without ``young_mpa`` ran at the config's E*: when a (friction, E*) calibration
     appends rows at other moduli, the old rows keep the config's, not the new rows' value."""
-    cfg = _cfg(second_parameter="young_mpa", young_range_mpa=[5.0, 60.0], quick_max_evaluations=2)
+    cfg = _cfg(second_parameter="young_mpa", young_range_mpa=[5.0, 60.0], young_step_mpa=5.0, quick_max_evaluations=2)
     cfg.materials.soil.friction, cfg.materials.soil.rolling = 0.4, 0.0
     # the start and the fd step in friction, both at E* 10 MPa
     calibrate_soil(cfg, tmp_path, quick=True, runner=FakeStiffDST(stiff))

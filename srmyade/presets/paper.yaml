@@ -192,15 +192,15 @@ post:                       # Sections 5.1-5.3 post-processing (docs/post.md)
   dpi: 150
 
 calibrate_soil:             # srmyade calibrate soil (Section 4.3.1, Fig. 15a; docs/calibration.md)
-  box_diameter_mm: 196.0    # 20 soil-ball diameters (the paper's 560 mm box is 57)
+  box_diameter_mm: 220.5    # 22.5 soil-ball diameters (the paper's 560 mm box is 57); the shipped calibration's
   height_over_diameter: 0.714   # 400 / 560
-  seeds: [1]
+  seeds: [1, 2]                 # soil-only samples; one envelope fitted to both
   friction_range: [0.1, 1.2]
   rolling_range: [0.0, 0.3]
   initial_step: [0.15, 0.05]    # first finite-difference steps (friction, rolling)
-  second_parameter: rolling   # tuned with the friction: rolling or young_mpa (E*, docs/calibration.md)
+  second_parameter: young_mpa # tuned with the friction: young_mpa (E*, moves c against phi) or rolling (docs/calibration.md)
   young_range_mpa: [5.0, 100.0]  # E* range when second_parameter is young_mpa
-  young_step_mpa: 5.0           # first finite-difference step in E*
+  young_step_mpa: 2.5           # first finite-difference step in E*
   trust_radius: 0.5             # fraction of each range per step
   max_evaluations: 8
   cohesion_tol_kpa: 3.0         # the lab's c = 20.8 +- 3 kPa
@@ -208,7 +208,7 @@ calibrate_soil:             # srmyade calibrate soil (Section 4.3.1, Fig. 15a; d
   record_interval_mm: 0.2
   quick_box_diameter_mm: 98.0   # --quick: 10 diameters
   quick_normal_stresses_kpa: [100.0, 300.0, 500.0]
-  quick_max_evaluations: 5
+  quick_max_evaluations: 8
   workers: 2                    # DSTs at once (each yade -j1): one per core
 
 calibrate_block:            # srmyade calibrate block (Section 4.3.2, Fig. 15b-d; docs/calibration.md)
