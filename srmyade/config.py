@@ -949,11 +949,25 @@ def materials_profile_label(mats: MaterialsConfig) -> str:
         p = calibration_file(section, given)
         skipped = [n for n in mats.calibration_not_applied if n.startswith(f"{section}:")]
         parts.append(skipped[0] if skipped else f"{section}: " + (
-            str(p) if given else f"srmyade/presets/{p.name}" if p else "table3"))
+            str(p) if given else f"srmyade/presets/{p.name}" if p else "table3")
+            + (_verification_note(p) if p else ""))
     label = "calibrated (" + "; ".join(parts) + ")"
     if mats.calibration_overrides:
         label += " overridden by the config: " + ", ".join(mats.calibration_overrides)
     return label
+
+
+def _verification_note(path: Path) -> str:
+    """`` [verification: friction outside tolerance]`` when the calibration file's
+    ``verification.within_tolerance`` has a False entry (its set missed the target on the
+    verification box); empty otherwise."""
+    ver = (_read_yaml(path) or {}).get("verification") or {}
+    missed = [k for k, ok in (ver.get("within_tolerance") or {}).items() if not ok]
+    if not missed:
+        return ""
+    box = ver.get("box_diameter_mm")
+    return (f" [verification{f' on a {box:g} mm box' if box else ''}: "
+            f"{', '.join(missed)} outside tolerance]")
 
 
 def config_to_dict(cfg: Config) -> dict:

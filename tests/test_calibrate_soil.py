@@ -315,6 +315,14 @@ def test_the_paper_preset_carries_the_shipped_soil_calibration():
     label = materials_profile_label(paper.materials)
     assert "soil: srmyade/presets/calibrated_soil.yaml" in label
     assert paper.materials.calibration_not_applied == []
+    # what its verification on the wider box found is in every label that names it
+    ver = shipped["verification"]
+    assert ver["box_diameter_mm"] >= 1.5 * rec["box_diameter_mm"] and ver["seeds"] == [1, 2]
+    missed = [k for k, ok in ver["within_tolerance"].items() if not ok]
+    assert (abs(ver["friction_deg"] - 29.6) <= 1.5) == ("friction" not in missed)
+    assert (abs(ver["cohesion_kpa"] - 20.8) <= 3.0) == ("cohesion" not in missed)
+    if missed:
+        assert f"[verification on a 333.2 mm box: {', '.join(missed)} outside tolerance]" in label
     # table3 keeps the raw numbers
     t3 = load_config({"materials": {"profile": "table3"}}).materials.soil
     assert (t3.friction, t3.rolling, t3.young_mpa) == (0.5, 0.05, 10.0)
