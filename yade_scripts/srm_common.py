@@ -507,13 +507,18 @@ def _jsonable(v):
     return v
 
 
-def write_json(path, data):
-    """Write JSON atomically (temp file + rename)."""
+def write_json(path, data, replace=True):
+    """Write JSON atomically (temp file + rename); return the temporary file's path.
+
+    ``replace=False`` leaves the data in ``path + ".tmp"`` for the caller to rename (a pair of
+    files replaced together: :func:`save_checkpoint`)."""
     tmp = path + ".tmp"
     with open(tmp, "w") as fh:
         json.dump(_jsonable(data), fh, indent=2)
         fh.write("\n")
-    os.replace(tmp, path)
+    if replace:
+        os.replace(tmp, path)
+    return tmp
 
 
 def progress(fraction, message):
@@ -646,11 +651,9 @@ def save_checkpoint(run_dir, state, sim_iter=None, sim_time=None):
                  saved_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
     # both written in full before either replaces the last pair: a kill while writing leaves the
     # last checkpoint whole, a kill between the two renames is finished by load_checkpoint
-    with open(side + ".tmp", "w") as fh:
-        json.dump(_jsonable(state), fh, indent=2)
-        fh.write("\n")
+    pending = write_json(side, state, replace=False)
     os.replace(tmp, scene)
-    os.replace(side + ".tmp", side)
+    os.replace(pending, side)
     _remove_replays(run_dir)  # replays (MPI) of an older checkpoint
     return scene
 
