@@ -182,6 +182,38 @@ def test_same_seed_same_sample(built, tmp_path):
     assert np.array_equal(a["bonds"], b["bonds"])
 
 
+def test_rebuild_reuses_the_block_models_and_gives_the_same_sample(built, tmp_path, monkeypatch):
+    """A second build into the same directory resumes after the block models (block_models.npz)
+    and writes the identical sample; other settings or another seed rebuild them."""
+    import srmyade.pack.build as build_mod
+
+    cfg, gs, out = built
+    assert (out / "block_models.npz").is_file()
+    first = load_sample(out)
+    meta = json.loads((out / "sample.json").read_text())
+    names = [st["stage"] for st in meta["stages"]]
+    assert names[0] == "block_models" and "placement" in names and names[-1] == "save_sample"
+    assert all(st["wall_s"] >= 0 and st["peak_rss_mb"]["self"] > 0 for st in meta["stages"])
+    assert meta["peak_memory_mb"]["self"] >= max(st["peak_rss_mb"]["self"] for st in meta["stages"])
+
+    def refuse(*a, **k):
+        raise AssertionError("block models rebuilt although block_models.npz matches")
+
+    monkeypatch.setattr(build_mod, "_new_block_models", refuse)
+    again = load_sample(build_sample(cfg, gs, out, seed=11, balance=False))
+    for k in ("ball_pos", "ball_radius", "ball_owner", "ball_in_void", "bonds", "bonds_intact"):
+        assert np.array_equal(first[k], again[k]), k
+    with pytest.raises(AssertionError, match="rebuilt"):  # another seed: other models
+        build_sample(cfg, gs, out, seed=12, balance=False)
+    import copy
+
+    finer = copy.deepcopy(cfg.block_balls)
+    finer.rmax_over_D = 0.14  # other settings: other models
+    with pytest.raises(AssertionError, match="rebuilt"):
+        build_mod.build_block_models(gs, finer, seed=np.random.SeedSequence(11).spawn(2)[0],
+                                     cache=out / "block_models.npz")
+
+
 def test_impossible_vbp_says_what_was_reached(tmp_path):
     cfg = _cfg(80, 60, 80.0, (3.8, 4.0), 0.4, 0.2)
     gs = _sphere_set(_blocks_for(cfg, 15, 20, extra=1.0))

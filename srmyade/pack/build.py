@@ -36,6 +36,26 @@ Balancer = Callable[[dict, object, Path], tuple[dict, dict]]
 _COMPACTIONS = (1.0, 0.97, 0.94, 0.91)
 
 
+def _peak_rss_mb() -> dict:
+    """Peak resident memory so far (MB) of this process and of its finished children
+    (the block-model workers)."""
+    import resource
+
+    return {"self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+            "children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
+
+
+def _stage_done(stages: list, name: str, t_start: float) -> float:
+    """Append ``{stage, wall_s, peak_rss_mb}`` (the peak so far at the stage's end) to
+    ``stages``, log it, and return the time now (the next stage's start)."""
+    now = time.time()
+    mem = _peak_rss_mb()
+    stages.append({"stage": name, "wall_s": now - t_start, "peak_rss_mb": mem})
+    _log.info("stage %s: %.1f s, peak memory %.0f MB (workers %.0f MB)", name, now - t_start,
+              mem["self"], mem["children"])
+    return now
+
+
 def _seedseq(seed) -> np.random.SeedSequence:
     return seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
 
@@ -61,7 +81,8 @@ def _block_job(args) -> BlockBalls:
                        bond_gap_over_r=p["gap"], void_rule=p["void_rule"])
 
 
-def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None) -> BlockSet:
+def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None,
+                       cache: Path | None = None) -> BlockSet:
     """Ball models of every generated block, in parallel over ``bb_cfg.jobs`` processes.
 
     Parameters
@@ -74,24 +95,47 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
         ``bond_gap_over_r``, ``max_overlap_over_r``, ``jobs``.
     seed : int, optional
         Root seed; block ``k`` uses child ``k`` of ``SeedSequence(seed)``.
+    jobs : int, optional
+        Worker processes (default ``bb_cfg.jobs``).
+    cache : path, optional
+        ``block_models.npz`` (:mod:`srmyade.pack.block_cache`): models saved there from the same
+        blocks, settings and seed are reused; otherwise they are built and saved there.
 
     Returns
     -------
     BlockSet
     """
+    from srmyade.pack.block_cache import block_models_key, load_block_models, save_block_models
+
     K = int(generated.n_blocks)
     if K == 0:
         raise InputError("the generated set has no blocks; check generation.gradation")
     p = {"rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
          "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r,
          "void_rule": bb_cfg.fracture_void_rule}
-    template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
-    seeds = _seedseq(seed).spawn(K)
+    seed = _seedseq(seed)
+    key = block_models_key(generated, bb_cfg, seed) if cache is not None else ""
+    cached = load_block_models(cache, key) if cache is not None else None
     fr_of = [[] for _ in range(K)]
     for f in range(int(generated.n_fractures)):
         k = int(generated.frac_block[f])
         fr_of[k].append((generated.frac_center[f], generated.frac_half_extents[f],
                          generated.frac_rotation[f]))
+    vol = np.asarray(generated.block_volume_mm3, float) * 1e-9
+    if cached is not None and len(cached) == K:
+        models = cached
+    else:
+        models = _new_block_models(generated, bb_cfg, p, fr_of, seed, jobs)
+        if cache is not None:
+            save_block_models(cache, models, key)
+    return BlockSet(models, np.asarray(generated.block_D_mm, float), vol,
+                    np.asarray(generated.block_class, int), fr_of)
+
+
+def _new_block_models(generated, bb_cfg, p: dict, fr_of: list, seed, jobs) -> list[BlockBalls]:
+    K = int(generated.n_blocks)
+    template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
+    seeds = seed.spawn(K)
     D = np.asarray(generated.block_D_mm, float) * 1e-3
     vol = np.asarray(generated.block_volume_mm3, float) * 1e-9
     res = block_rmax_over_D(generated.block_D_mm, bb_cfg)
@@ -109,8 +153,7 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None)
                 for m in pool.imap(_block_job, jobs_, chunksize=max(1, K // (8 * n_proc))):
                     models.append(m)
                     bar.update(1)
-    return BlockSet(models, np.asarray(generated.block_D_mm, float), vol,
-                    np.asarray(generated.block_class, int), fr_of)
+    return models
 
 
 def _box(cfg):
@@ -145,6 +188,8 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     v_box = np.pi * 0.25 * Dbox ** 2 * Hbox
     ss_place, ss_soil, ss_relax = _seedseq(seed).spawn(3)
     target_vbp = cfg.sample.vbp_pct / 100.0
+    stages: list = []
+    t_stage = time.time()
     pl = place_blocks([(m.pos, m.radius) for m in blocks.models], blocks.volume_m3,
                       diameter=Dbox, height=Hbox, target_vbp=target_vbp,
                       max_tries=cfg.sample.max_placement_tries, seed=ss_place)
@@ -174,6 +219,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         off += m.n
     bpos, brad = np.vstack(P), np.concatenate(R)
     bvoid, bown = np.concatenate(void), np.concatenate(own)
+    t_stage = _stage_done(stages, "placement", t_stage)
     # ---- soil (Eq. 20 and the threshold of Fig. 13b)
     r_s = np.asarray(cfg.soil.radius_mm, float) * 1e-3
     v_blocks = float(np.sum(4.0 / 3.0 * np.pi * brad[~bvoid] ** 3))
@@ -182,9 +228,11 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
         spos, srad = soil_fill(Dbox, Hbox, r_s[0], r_s[1], seed=ss_soil, compaction=compaction)
         if np.sum(4.0 / 3.0 * np.pi * srad ** 3) >= need:
             break
+    t_stage = _stage_done(stages, "soil_fill", t_stage)
     O = overlap_degree(spos, srad, bpos, brad)
     curve = porosity_curve(O, srad, spos, bpos, brad, v_blocks, v_box,
                            sorted(set(list(cfg.soil.overlap_thresholds_pct) + [0.0, 100.0])))
+    t_stage = _stage_done(stages, "overlap_degree_and_curve", t_stage)
     t_relax = time.time()
     protocol = cfg.soil.protocol
     radius_final = None
@@ -210,8 +258,10 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
             radius_final = ch.radius_final
     keep = ch.keep
     thr, por = ch.threshold, ch.porosity
+    t_stage = _stage_done(stages, f"threshold_{protocol}", t_stage)
     por_union_before = union_porosity(np.vstack([bpos[~bvoid], spos[keep]]),
                                       np.concatenate([brad[~bvoid], srad[keep]]), v_box)
+    _stage_done(stages, "union_porosity", t_stage)
     spos, O = ch.pos, O[keep]
     srad = ch.radius if protocol != "relaxed" else srad[keep]
     placed = pl.index
@@ -255,6 +305,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
             "iterations": int(relax.iterations), "max_overlap": float(relax.max_overlap),
             "tolerance": cfg.sample.max_overlap, "wall_time_s": time.time() - t_relax},
         "relaxation_runs": ch.runs,
+        "stages": stages,
         "block_solid_fraction_mean": float(np.mean([blocks.models[k].stats["solid_fraction"]
                                                     for k in placed])),
         "block_coordination_intact_mean": float(np.mean([blocks.models[k].stats["coordination_intact"]
@@ -477,8 +528,12 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     seed = cfg.seed if seed is None else int(seed)
     t0 = time.time()
     ss_blocks, ss_rest = np.random.SeedSequence(seed).spawn(2)
-    blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks)
+    from srmyade.pack.block_cache import CACHE_NAME
+
+    blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks, cache=out / CACHE_NAME)
     t_blocks = time.time() - t0
+    stages: list = []
+    _stage_done(stages, "block_models", t0)
     try:
         arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
     except PorosityUnreachable as e:
@@ -494,15 +549,19 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                              cfg.soil.target_porosity, paper_pct=cfg.soil.paper_threshold_pct,
                              lowest=e.lowest, tol=cfg.sample.max_overlap)
         raise
+    stages += info.pop("stages")
     tol = cfg.sample.max_overlap
     protocol = cfg.soil.protocol
+    t_stage = time.time()
     info["overlap_after_relaxation"] = _overlaps_of(arrays)
+    t_stage = _stage_done(stages, "overlap_check", t_stage)
     bal_summary = None
     if protocol == "compacted" and not (balance and cfg.sample.balance):
         raise InputError("soil.protocol compacted grows the soil in YADE: it needs the YADE "
                          "balancing (sample.balance: true, and no --no-balance)")
     if balance and cfg.sample.balance:
         balanced, bal_summary = balance(arrays, cfg, out / "balance")
+        t_stage = _stage_done(stages, "yade_balance", t_stage)
         if protocol == "compacted":
             try:
                 arrays = _after_compaction(arrays, balanced, bal_summary, cfg, seed)
@@ -574,6 +633,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                                      float(arrays["box_diameter"]), float(arrays["box_height"]),
                                      tol=0.5 * float(arrays["ball_radius"].min()))
     info["balls_outside_box"] = int(out_box.sum())
+    t_stage = _stage_done(stages, "final_checks", t_stage)
     save_sample(out / "sample.npz", arrays)
     owner = arrays["ball_owner"]
     counts = {
@@ -585,6 +645,9 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
         "variants": _variant_counts(arrays),
     }
     info["resolution_policy"] = _resolution_policy(cfg, arrays)
+    t_stage = _stage_done(stages, "save_sample", t_stage)
+    info["stages"] = stages
+    info["peak_memory_mb"] = _peak_rss_mb()
     info["wall_time_s"] = {"block_models": t_blocks, "total": time.time() - t0}
     write_json(out / "sample.json", provenance(cfg, stage="build", seed=seed, counts=counts,
                                                **info))

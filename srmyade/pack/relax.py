@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
+from srmyade.pack.pairs import touching_pairs
 from srmyade.progress import get_logger, progress
 
 __all__ = ["RelaxResult", "relax_soil", "overlap_stats", "PAIR_TYPES"]
@@ -374,12 +375,10 @@ def overlap_stats(pos, radius, owner, *, diameter: float, height: float,
     if len(r) != len(pos) or len(own) != len(pos):
         raise ValueError("pos, radius and owner must have the same length")
     out = {}
-    p = cKDTree(pos).query_pairs(2.0 * float(r.max()), output_type="ndarray") if len(r) > 1 \
-        else np.zeros((0, 2), int)
-    d = np.linalg.norm(pos[p[:, 0]] - pos[p[:, 1]], axis=1)
-    ov = r[p[:, 0]] + r[p[:, 1]] - d
-    ratio = ov / np.minimum(r[p[:, 0]], r[p[:, 1]])
-    o0, o1 = own[p[:, 0]], own[p[:, 1]]
+    i, j, d = touching_pairs(pos, r)  # by radius class: the paper sample's 5.5 M balls fit
+    ov = r[i] + r[j] - d
+    ratio = ov / np.minimum(r[i], r[j])
+    o0, o1 = own[i], own[j]
     hit = ov > 0
     kinds = {"soil_soil": (o0 < 0) & (o1 < 0), "soil_block": (o0 < 0) ^ (o1 < 0),
              "block_block": (o0 >= 0) & (o1 >= 0) & (o0 != o1)}

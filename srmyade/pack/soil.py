@@ -7,6 +7,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from srmyade.errors import InputError
+from srmyade.pack.pairs import touching_pairs
 from srmyade.pack.template import template_packing
 
 __all__ = ["soil_fill", "overlap_degree", "lens_volume", "porosity_curve", "choose_threshold",
@@ -84,20 +85,13 @@ def lens_volume(r1, r2, d):
     return out
 
 
-def _pair_lens(pos, r, pairs_max):
-    t = cKDTree(pos)
-    m = t.sparse_distance_matrix(t, pairs_max, output_type="ndarray")
-    m = m[m["i"] < m["j"]]
-    return m["i"], m["j"], lens_volume(r[m["i"]], r[m["j"]], m["v"])
-
-
 def union_porosity(pos, radius, box_volume: float) -> float:
     """``1 - V_union / V_box`` with ``V_union = sum V_i - sum of pairwise lens volumes``
     (triple overlaps neglected: they are rare at the overlaps left here)."""
     vol = 4.0 / 3.0 * np.pi * np.sum(radius ** 3)
     if len(pos) > 1:
-        _, _, lens = _pair_lens(pos, radius, 2.0 * float(radius.max()))
-        vol -= lens.sum()
+        i, j, d = touching_pairs(pos, radius)
+        vol -= lens_volume(radius[i], radius[j], d).sum()
     return float(1.0 - vol / box_volume)
 
 
