@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from srmyade.pack.pairs import radius_classes, touching_pairs
+from srmyade.pack.pairs import radius_classes, touching_pairs, touching_pairs_between
 from srmyade.pack.relax import overlap_stats
 from srmyade.pack.soil import lens_volume, union_porosity
 
@@ -51,3 +51,18 @@ def test_union_porosity_and_overlap_stats_unchanged_by_the_search():
     soil_soil = (owner[bi] < 0) & (owner[bj] < 0)
     assert st["soil_soil"]["n_overlapping"] == int(np.count_nonzero(soil_soil & (ratio > 0)))
     assert st["soil_soil"]["max"] == pytest.approx(ratio[soil_soil].max())
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.5])
+def test_touching_pairs_between_equal_brute_force(gap):
+    pos, r = _mixture(1200, seed=8)
+    a = r > 1.5  # "soil": the large balls; "blocks": the small ones
+    pa, ra, pb, rb = pos[a], r[a], pos[~a], r[~a]
+    i, j, d = touching_pairs_between(pa, ra, pb, rb, gap=gap)
+    dd = np.linalg.norm(pa[:, None, :] - pb[None, :, :], axis=2)
+    bi, bj = np.nonzero(dd < ra[:, None] + rb[None, :] + gap)
+    assert len(bi) > 200
+    assert np.array_equal(i, bi) and np.array_equal(j, bj)
+    assert np.allclose(d, dd[bi, bj], rtol=0, atol=1e-12)
+    e = touching_pairs_between(pa[:0], ra[:0], pb, rb)
+    assert all(len(x) == 0 for x in e)

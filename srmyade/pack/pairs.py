@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["radius_classes", "touching_pairs"]
+__all__ = ["radius_classes", "touching_pairs", "touching_pairs_between"]
 
 
 def radius_classes(radius: np.ndarray, ratio: float = 2.0) -> np.ndarray:
@@ -86,6 +86,48 @@ def touching_pairs(pos: np.ndarray, radius: np.ndarray, *, gap: float = 0.0,
     i, j = np.minimum(i, j), np.maximum(i, j)
     d = np.linalg.norm(pos[i] - pos[j], axis=1)
     hit = d < r[i] + r[j] + gap
+    i, j, d = i[hit], j[hit], d[hit]
+    order = np.lexsort((j, i))
+    return i[order], j[order], d[order]
+
+
+def touching_pairs_between(pos_a: np.ndarray, r_a: np.ndarray, pos_b: np.ndarray,
+                           r_b: np.ndarray, *, gap: float = 0.0,
+                           ratio: float = 2.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every pair (ball ``i`` of set a, ball ``j`` of set b) with distance ``< r_i + r_j + gap``.
+
+    Both sets are searched by radius class (:func:`radius_classes`), so soil balls beside the
+    small balls of small blocks query those at their own reach, not at the largest block ball's.
+
+    Returns
+    -------
+    i, j : ndarray of int
+        Indices into a and into b, sorted by ``(i, j)``.
+    d : ndarray
+        Centre distances.
+    """
+    pos_a, pos_b = np.asarray(pos_a, float), np.asarray(pos_b, float)
+    r_a, r_b = np.asarray(r_a, float), np.asarray(r_b, float)
+    if len(r_a) != len(pos_a) or len(r_b) != len(pos_b):
+        raise ValueError("positions and radii must have the same length")
+    if gap < 0:
+        raise ValueError("gap must be >= 0")
+    if len(r_a) == 0 or len(r_b) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    groups = []
+    for p, r in ((pos_a, r_a), (pos_b, r_b)):
+        cls = radius_classes(r, ratio)
+        ms = [m for m in (np.flatnonzero(cls == c) for c in range(int(cls.max()) + 1)) if len(m)]
+        groups.append([(m, cKDTree(p[m]), float(r[m].max())) for m in ms])
+    I, J = [], []
+    for ma, ta, ra in groups[0]:
+        for mb, tb, rb in groups[1]:
+            m = ta.sparse_distance_matrix(tb, ra + rb + gap, output_type="ndarray")
+            I.append(ma[m["i"]])
+            J.append(mb[m["j"]])
+    i, j = np.concatenate(I), np.concatenate(J)
+    d = np.linalg.norm(pos_a[i] - pos_b[j], axis=1)
+    hit = d < r_a[i] + r_b[j] + gap
     i, j, d = i[hit], j[hit], d[hit]
     order = np.lexsort((j, i))
     return i[order], j[order], d[order]

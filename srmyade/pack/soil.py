@@ -3,11 +3,10 @@ target porosity (Fig. 13b)."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from srmyade.errors import InputError
-from srmyade.pack.pairs import touching_pairs
+from srmyade.pack.pairs import touching_pairs, touching_pairs_between
 from srmyade.pack.template import template_packing
 
 __all__ = ["soil_fill", "overlap_degree", "lens_volume", "porosity_curve", "choose_threshold",
@@ -63,11 +62,9 @@ def overlap_degree(soil_pos, soil_r, block_pos, block_r) -> np.ndarray:
     O = np.zeros(len(soil_pos))
     if len(block_pos) == 0 or len(soil_pos) == 0:
         return O
-    ts, tb = cKDTree(soil_pos), cKDTree(block_pos)
-    m = ts.sparse_distance_matrix(tb, float(soil_r.max() + block_r.max()), output_type="ndarray")
-    if len(m) == 0:
+    i, j, d = touching_pairs_between(soil_pos, soil_r, block_pos, block_r)
+    if len(i) == 0:
         return O
-    i, j, d = m["i"], m["j"], m["v"]
     o = 1.0 - d / (soil_r[i] + block_r[j])
     np.maximum.at(O, i, o)
     return np.maximum(O, 0.0)
@@ -107,9 +104,8 @@ def porosity_curve(O, soil_r, soil_pos, block_pos, block_r, block_volume_balls, 
     v_s = 4.0 / 3.0 * np.pi * soil_r ** 3
     lens = np.zeros(len(soil_r))
     if len(block_pos) and len(soil_pos):
-        ts, tb = cKDTree(soil_pos), cKDTree(block_pos)
-        m = ts.sparse_distance_matrix(tb, float(soil_r.max() + block_r.max()), output_type="ndarray")
-        np.add.at(lens, m["i"], lens_volume(soil_r[m["i"]], block_r[m["j"]], m["v"]))
+        i, j, d = touching_pairs_between(soil_pos, soil_r, block_pos, block_r)
+        np.add.at(lens, i, lens_volume(soil_r[i], block_r[j], d))
     rows = []
     for t in thresholds:
         keep = O <= t / 100.0
