@@ -248,3 +248,26 @@ def test_bad_run_dirs_fail_clearly(soil_sample, tmp_path):
     (run_dir / "spec.json").write_text(json.dumps(spec))
     with pytest.raises(YadeError, match="normal_stress_pa"):
         run_yade(run_dir, "run_dst.py", threads=1, show_progress=False)
+
+
+def test_timed_steps_measure_the_scene_and_compare_with_the_estimate(block_sample, tmp_path):
+    """``--time-steps N``: YADE builds the scene, steps it N times, writes the cost; no shear."""
+    run_dir, summ = run_dst(block_sample, tmp_path / "timed", variant="fractured",
+                            normal_stress_kpa=100.0, cfg=_cfg(), threads=THREADS,
+                            show_progress=False, time_steps=300)
+    assert summ["status"] == "timed"
+    t = summ["timing"]
+    assert t["steps"] == 300 and summ["steps"] == 300  # exactly N steps, from step 0
+    assert summ["shear_steps"] == 0 and not (run_dir / "timeseries.csv").exists()
+    assert t["s_per_step"] == pytest.approx(t["wall_s"] / 300)
+    assert t["particle_steps_per_s"] == pytest.approx(summ["n_balls"] * 300 / t["wall_s"])
+    assert t["n_interactions"] >= summ["n_bonds"] > 0  # every bond is a real interaction
+    assert t["peak_rss_mb"] > 10 and t["scene_build_s"] > 0
+    cmp_ = json.loads((run_dir / "timing.json").read_text())
+    assert cmp_["measured_s_per_step"] == pytest.approx(t["s_per_step"])
+    assert cmp_["ratio"] == pytest.approx(t["s_per_step"] / cmp_["estimated_s_per_step"])
+    assert cmp_["projected_wall_time_s"] == pytest.approx(t["s_per_step"] * cmp_["steps_estimated"])
+    est = cmp_["estimate"]
+    assert cmp_["steps_estimated"] == est["consolidation_steps"] + est["shear_steps"]
+    assert cmp_["estimated_s_per_step"] == pytest.approx(est["n_balls"] / 5.4e5 if THREADS == 1
+                                                         else est["n_balls"] / 7.8e5)

@@ -35,6 +35,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)) if "__file__" in globals() else ".")
 sys.path.insert(0, os.getcwd())
 import srm_common as sc  # noqa: E402
+T_START = time.time()  # the script's start: scene build time of a timed run
 from srm_contract import EXIT_BAD_RUN_DIR, EXIT_DIVERGED, SOIL, peak_of  # noqa: E402
 from yade import O, geom, utils  # noqa: E402
 
@@ -747,6 +748,28 @@ def summary(spec, st, status, extra=None):
     return out
 
 
+def timed_steps(spec, st, n):
+    """``numerics.timing_steps`` = n: step the freshly built scene n times in YADE's own loop
+    (the engines of the run, none of our control code) and write its cost to summary.json
+    (status ``timed``; ``srmyade run dst --time-steps N``, docs/yade.md)."""
+    import resource
+
+    t_built = time.time()
+    progress(0.0, "timing %d steps of %d balls, %d bonds" % (n, st.n_balls, st.n_bonds))
+    O.run(n, True)
+    wall = time.time() - t_built
+    st.wall_time_s = time.time() - T_START
+    timing = {"steps": int(n), "wall_s": wall, "s_per_step": wall / n,
+              "particle_steps_per_s": st.n_balls * n / wall,
+              "scene_build_s": t_built - T_START,
+              "n_interactions": int(O.interactions.countReal()),
+              "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    res = summary(spec, st, "timed", {"timing": timing})
+    progress(1.0, "timed: %.3g s per step, %.3g particle-steps/s" % (wall / n,
+                                                                     timing["particle_steps_per_s"]))
+    return res
+
+
 def density_scaling_stats():
     """Smallest and median ``state.densityScaling`` of the balls (1 = unscaled; 1/x = x times
     the inertia)."""
@@ -781,9 +804,10 @@ def start_mpi(spec, st, replay=None):
     """Decompose and distribute the scene (every rank built it identically); after a resume
     from a replay, put back the interactions across subdomains that the split dropped."""
     if spec["density_scaling"]["enabled"] or spec["numerics"]["energy_check"] or \
-            int(spec["numerics"]["bare_loop_steps"]) > 0:
-        raise sc.SpecError("density scaling, numerics.energy_check and bare_loop_steps are not "
-                           "supported under MPI; run without --mpi")
+            int(spec["numerics"]["bare_loop_steps"]) > 0 or \
+            int(spec["numerics"]["timing_steps"]) > 0:
+        raise sc.SpecError("density scaling, numerics.energy_check, bare_loop_steps and "
+                           "timing_steps are not supported under MPI; run without --mpi")
     box = st.box
     st.mpi = srm_mpi.assign_subdomains(WORLD, st.ball_ids, st.owner, st.clump_ids,
                                        box["lower"] + box["upper"] + [box["floor"], box["top"]])
@@ -843,6 +867,11 @@ def run():
         if WORLD.is_root:
             print("srmyade: error: %s" % exc)
         WORLD.abort(EXIT_BAD_RUN_DIR)
+    n_timed = int(spec["numerics"]["timing_steps"])
+    if n_timed > 0 and not resumed and not WORLD.active:
+        timed_steps(spec, st, n_timed)
+        WORLD.abort(0)
+        return
     progress(0.0, "variant %s, %d balls, %d bonds, dt %.3g s%s" % (
         spec["variant"], st.n_balls, st.n_bonds, O.dt, " (resumed)" if resumed else ""))
     c = Controls(spec, st, resumed)

@@ -87,7 +87,7 @@ DST_NUMERICS = (
     "shear_velocity_from_inertial", "inertial_number", "record_interval",
     "servo_interval_steps", "crack_interval_steps", "patch_interval_steps",
     "check_interval_steps", "ke_limit_factor", "max_inertial_number", "max_unbalanced_force",
-    "energy_check", "bare_loop_steps")
+    "energy_check", "bare_loop_steps", "timing_steps")
 DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interval_mm", "vtk")
 # YADE's own mass scaling: GlobalStiffnessTimeStepper(densityScaling=True, targetDt) +
 # NewtonIntegrator.densityScaling; bodies whose own time step is below the target get heavier

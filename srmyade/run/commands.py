@@ -29,6 +29,9 @@ def register(subparsers) -> None:
                         "cfg.dst.mpi_ranks; 0 = serial; needs python3-mpi4py openmpi-bin)")
     d.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue a killed run from its checkpoint")
+    d.add_argument("--time-steps", type=int, default=0, metavar="N",
+                   help="do not shear: build the scene, time N steps and compare them with the "
+                        "estimate (timing.json; e.g. 500 on a large sample)")
     add_common(d)
     d.set_defaults(func=_dst)
     u = sub.add_parser("ucs", help="uniaxial compression of one block between two plates",
@@ -64,8 +67,11 @@ def _dst(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     run_dir, summary = run_dst(args.sample_dir, args.out, variant=args.variant,
                                normal_stress_kpa=args.normal_stress_kpa, cfg=cfg,
-                               threads=args.threads, run=not args.no_run, mpi=args.mpi)
+                               threads=args.threads, run=not args.no_run, mpi=args.mpi,
+                               time_steps=args.time_steps)
     print(f"run directory: {run_dir}")
+    if summary and summary.get("status") == "timed":
+        return 0
     if summary:
         print(f"status {summary.get('status')}: peak {summary.get('peak_shear_stress_kpa')} kPa at "
               f"{summary.get('shear_disp_at_peak_mm')} mm, cracks {summary.get('cracks_tensile')} "

@@ -6,7 +6,9 @@ from pathlib import Path
 from srmyade.config import Config
 from srmyade.errors import InputError
 from srmyade.progress import get_logger
-from srmyade.run.estimate import estimate_run, format_estimate, format_paper_scale
+from srmyade.provenance import write_json
+from srmyade.run.estimate import (compare_timing, estimate_run, format_estimate,
+                                  format_paper_scale, format_timing)
 from srmyade.run.export import export_dst, export_ucs, read_spec
 from srmyade.run.mpi import runner_for as _runner
 
@@ -16,11 +18,15 @@ _log = get_logger("run")
 
 def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal_stress_kpa: float,
             cfg: Config, threads: int | None = None, run: bool = True,
-            show_progress: bool = True, mpi: int | None = None) -> tuple[Path, dict]:
+            show_progress: bool = True, mpi: int | None = None,
+            time_steps: int = 0) -> tuple[Path, dict]:
     """Export a DST run directory and (unless ``run=False``) run it with YADE.
 
     ``mpi`` (default ``cfg.dst.mpi_ranks``; 0 = serial) runs one DST on that many worker
     ranks with YADE's MPI mode (``mpiexec -n mpi+1 yade -n -x run_dst.py``, docs/yade.md).
+    ``time_steps`` > 0 does not shear: YADE builds the scene, steps it that many times and
+    stops (``numerics.timing_steps``); the summary's ``timing`` then holds the measured cost and
+    ``timing.json`` compares it with the estimate (:func:`srmyade.run.estimate.compare_timing`).
 
     Returns
     -------
@@ -40,11 +46,21 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
     print(format_estimate(est), flush=True)
     if est["n_balls"] < 50000:
         print(format_paper_scale(threads), flush=True)
+    if time_steps:
+        if int(time_steps) < 1:
+            raise InputError(f"--time-steps {time_steps}: must be a positive number of steps")
+        spec = read_spec(run_dir)
+        spec["numerics"]["timing_steps"] = int(time_steps)
+        write_json(run_dir / "spec.json", spec)
     if not run:
         return run_dir, {}
     mpi = cfg.dst.mpi_ranks if mpi is None else mpi
     summary = _runner(mpi)(run_dir, "run_dst.py", threads=threads, timeout_s=cfg.dst.timeout_s,
                            show_progress=show_progress)
+    if time_steps and summary.get("status") == "timed":
+        cmp_ = compare_timing(est, summary["timing"])
+        write_json(run_dir / "timing.json", cmp_)
+        print(format_timing(cmp_), flush=True)
     return run_dir, summary
 
 

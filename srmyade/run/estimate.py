@@ -17,7 +17,8 @@ import numpy as np
 
 from srmyade.yade_scripts import srm_contract as contract
 
-__all__ = ["estimate_run", "format_estimate", "paper_scale_estimate", "format_paper_scale", "THROUGHPUT"]
+__all__ = ["estimate_run", "format_estimate", "paper_scale_estimate", "format_paper_scale",
+           "compare_timing", "format_timing", "THROUGHPUT"]
 
 # particle-steps per second by thread count (measured, YADE 2023.02a, CohFrict + rolling)
 THROUGHPUT = {1: 5.4e5, 2: 7.8e5}
@@ -67,6 +68,43 @@ def format_estimate(est: dict) -> str:
             f"{est['threads']} thread(s)")
 
 
+def compare_timing(est: dict, timing: dict) -> dict:
+    """The estimate of a run against a timed run of its first steps (``--time-steps``).
+
+    Parameters
+    ----------
+    est : dict
+        :func:`estimate_run` of the run directory.
+    timing : dict
+        ``summary.json["timing"]`` of the timed run (``steps``, ``s_per_step``, ...).
+
+    Returns
+    -------
+    dict
+        ``estimated_s_per_step`` (n_balls / throughput), ``measured_s_per_step``, ``ratio``
+        (measured / estimated), the estimate's ``estimated_wall_time_s`` and
+        ``projected_wall_time_s`` (the estimate's steps at the measured cost per step), with
+        ``estimate`` and ``timing`` themselves.
+    """
+    per_step = est["n_balls"] / _throughput(int(est["threads"]))
+    steps = int(est["consolidation_steps"]) + int(est["shear_steps"])
+    measured = float(timing["s_per_step"])
+    return {"estimated_s_per_step": per_step, "measured_s_per_step": measured,
+            "ratio": measured / per_step, "steps_estimated": steps,
+            "estimated_wall_time_s": float(est["wall_time_s"]),
+            "projected_wall_time_s": measured * steps, "estimate": est, "timing": timing}
+
+
+def format_timing(cmp_: dict) -> str:
+    """One line: measured against estimated cost per step, and the projected run."""
+    t = cmp_["timing"]
+    return (f"timed {t['steps']} steps: {cmp_['measured_s_per_step']:.3g} s per step "
+            f"({t['particle_steps_per_s']:.3g} particle-steps/s; estimate "
+            f"{cmp_['estimated_s_per_step']:.3g} s, measured/estimate {cmp_['ratio']:.2f}); the "
+            f"run's ~{cmp_['steps_estimated']:.3g} steps at that cost: "
+            f"~{_human(cmp_['projected_wall_time_s'])} (scene built in {t['scene_build_s']:.0f} s)")
+
+
 def paper_scale_estimate(*, threads: int = 2, n_balls: int = 78000, soil_r_min: float = 0.0048,
                          block_r_min: float | None = None, inertial_number: float = 1e-3) -> dict:
     """Cost of the paper's DST (560 x 400 mm box, 56 mm of shear at 100 kPa), extrapolated.
@@ -91,6 +129,10 @@ PAPER_BLOCK_R_MIN = 0.4 * 0.05 * 0.010
 
 
 def _human(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
     return f"{seconds / 3600:.1f} h" if seconds < 48 * 3600 else f"{seconds / 86400:.0f} days"
 
 
