@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from srmyade.config import load_config
-from srmyade.errors import YadeError
+from srmyade.errors import InputError, YadeError
 from srmyade.run import export_dst, resume_dst, run_dst, run_ucs
 from srmyade.run.synthetic import make_test_sample
 
@@ -257,7 +257,8 @@ def test_timed_steps_measure_the_scene_and_compare_with_the_estimate(block_sampl
                             show_progress=False, time_steps=300)
     assert summ["status"] == "timed"
     t = summ["timing"]
-    assert t["steps"] == 300 and summ["steps"] == 300  # exactly N steps, from step 0
+    assert t["steps"] == 300 and summ["steps"] == 301  # the first step apart, then N
+    assert t["first_step_s"] > 0
     assert summ["shear_steps"] == 0 and not (run_dir / "timeseries.csv").exists()
     assert t["s_per_step"] == pytest.approx(t["wall_s"] / 300)
     assert t["particle_steps_per_s"] == pytest.approx(summ["n_balls"] * 300 / t["wall_s"])
@@ -271,3 +272,7 @@ def test_timed_steps_measure_the_scene_and_compare_with_the_estimate(block_sampl
     assert cmp_["steps_estimated"] == est["consolidation_steps"] + est["shear_steps"]
     assert cmp_["estimated_s_per_step"] == pytest.approx(est["n_balls"] / 5.4e5 if THREADS == 1
                                                          else est["n_balls"] / 7.8e5)
+    with pytest.raises(InputError, match="--mpi 0"):  # refused before anything is built
+        run_dst(block_sample, tmp_path / "timed_mpi", variant="fractured", normal_stress_kpa=100.0,
+                cfg=_cfg(), threads=THREADS, show_progress=False, time_steps=300, mpi=2)
+    assert not (tmp_path / "timed_mpi").exists()

@@ -212,6 +212,17 @@ def test_rebuild_reuses_the_block_models_and_gives_the_same_sample(built, tmp_pa
     with pytest.raises(AssertionError, match="rebuilt"):
         build_mod.build_block_models(gs, finer, seed=np.random.SeedSequence(11).spawn(2)[0],
                                      cache=out / "block_models.npz")
+    monkeypatch.undo()
+    cache = out / "block_models.npz"  # a file cut short (a full disk, a kill): rebuilt, same sample
+    cache.write_bytes(cache.read_bytes()[: cache.stat().st_size // 2])
+    rebuilt = load_sample(build_sample(cfg, gs, out, seed=11, balance=False))
+    assert np.array_equal(first["ball_pos"], rebuilt["ball_pos"])
+    assert np.array_equal(first["bonds"], rebuilt["bonds"])
+    from srmyade.pack.block_cache import load_block_models
+
+    with np.load(cache) as z:
+        key = str(z["key"])
+    assert load_block_models(cache, key) is not None  # and written whole again
 
 
 def test_impossible_vbp_says_what_was_reached(tmp_path):

@@ -66,3 +66,12 @@ def test_touching_pairs_between_equal_brute_force(gap):
     assert np.allclose(d, dd[bi, bj], rtol=0, atol=1e-12)
     e = touching_pairs_between(pa[:0], ra[:0], pb, rb)
     assert all(len(x) == 0 for x in e)
+
+
+def test_exactly_touching_equal_balls_are_not_pairs_until_a_gap():
+    g = np.arange(5.0)
+    pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T  # spacing 1 = 2 r
+    r = np.full(len(pos), 0.5)
+    assert len(touching_pairs(pos, r)[0]) == 0  # d == r_i + r_j: touching, not overlapping
+    i, j, d = touching_pairs(pos, r, gap=1e-9)
+    assert len(i) == 3 * 4 * 25 and np.allclose(d, 1.0)  # the lattice's nearest neighbours

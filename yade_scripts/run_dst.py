@@ -749,19 +749,22 @@ def summary(spec, st, status, extra=None):
 
 
 def timed_steps(spec, st, n):
-    """``numerics.timing_steps`` = n: step the freshly built scene n times in YADE's own loop
-    (the engines of the run, none of our control code) and write its cost to summary.json
-    (status ``timed``; ``srmyade run dst --time-steps N``, docs/yade.md)."""
+    """``numerics.timing_steps`` = n: step the freshly built scene once (the collider's first
+    sort, timed apart), then n times in YADE's own loop (the engines of the run, none of our
+    control code), and write the cost to summary.json (status ``timed``; ``srmyade run dst
+    --time-steps N``, docs/yade.md)."""
     import resource
 
     t_built = time.time()
     progress(0.0, "timing %d steps of %d balls, %d bonds" % (n, st.n_balls, st.n_bonds))
+    O.run(1, True)  # the collider's first sort and contact search: a one-off, reported apart
+    t_first = time.time()
     O.run(n, True)
-    wall = time.time() - t_built
+    wall = time.time() - t_first
     st.wall_time_s = time.time() - T_START
     timing = {"steps": int(n), "wall_s": wall, "s_per_step": wall / n,
               "particle_steps_per_s": st.n_balls * n / wall,
-              "scene_build_s": t_built - T_START,
+              "first_step_s": t_first - t_built, "scene_build_s": t_built - T_START,
               "n_interactions": int(O.interactions.countReal()),
               "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
     res = summary(spec, st, "timed", {"timing": timing})

@@ -11,6 +11,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -22,13 +23,40 @@ __all__ = ["CACHE_NAME", "block_models_key", "save_block_models", "load_block_mo
 
 _log = get_logger("pack.block_cache")
 CACHE_NAME = "block_models.npz"
-_VERSION = 1
+_VERSION = 2
+# the code that makes a block model: a change to any of these files changes the key
+_SOURCES = ("block_balls.py", "template.py", "shapes.py", "voids.py", "bonds.py", "fire.py",
+            "block_cache.py", "build.py")
+
+
+def _code_digest() -> str:
+    import srmyade
+
+    h = hashlib.sha256(str(getattr(srmyade, "__version__", "")).encode())
+    here = Path(__file__).parent
+    for name in _SOURCES:
+        f = here / name
+        h.update(name.encode() + (f.read_bytes() if f.is_file() else b""))
+    return h.hexdigest()
+
+
+def _jsonable(v):
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    raise TypeError(f"cannot store {type(v).__name__} in block_models.npz")
 
 
 def block_models_key(generated, bb_cfg, seed) -> str:
     """Digest of what the block models depend on: the generated shapes, scales, sizes and
-    fractures, every ``block_balls`` setting, and the seed."""
-    h = hashlib.sha256()
+    fractures, every ``block_balls`` setting, the seed (its place in the seed tree and the
+    children already spawned) and the code that builds them (:data:`_SOURCES`, the version)."""
+    h = hashlib.sha256(_code_digest().encode())
     for name in ("block_coeffs", "block_scale", "block_D_mm", "block_volume_mm3", "frac_block",
                  "frac_center", "frac_half_extents", "frac_rotation"):
         a = np.ascontiguousarray(np.asarray(getattr(generated, name)))
@@ -39,7 +67,7 @@ def block_models_key(generated, bb_cfg, seed) -> str:
     settings.pop("jobs", None)  # the worker count does not change the models
     h.update(json.dumps(settings, sort_keys=True, default=str).encode())
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    h.update(json.dumps([str(ss.entropy), list(ss.spawn_key)]).encode())
+    h.update(json.dumps([str(ss.entropy), list(ss.spawn_key), ss.n_children_spawned]).encode())
     return f"v{_VERSION}:" + h.hexdigest()
 
 
@@ -58,7 +86,7 @@ def save_block_models(path, models: list[BlockBalls], key: str) -> Path:
              bonds_intact=np.vstack([np.asarray(m.bonds_intact, np.int64).reshape(-1, 2)
                                      for m in models]),
              volume=np.array([m.volume for m in models], float),
-             stats=np.array([json.dumps(m.stats, default=float) for m in models]))
+             stats=np.array([json.dumps(m.stats, default=_jsonable) for m in models]))
     os.replace(tmp, path)
     return path
 
@@ -72,20 +100,32 @@ def load_block_models(path, key: str) -> list[BlockBalls] | None:
     try:
         with np.load(path, allow_pickle=False) as z:
             if str(z["key"]) != key:
-                _log.info("%s was made from other blocks or settings: rebuilding", path)
+                _log.info("%s was made from other blocks, settings or code: rebuilding", path)
                 return None
             d = {k: z[k] for k in z.files}
-    except (OSError, ValueError, KeyError) as e:
+        out = _models_of(d)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         _log.warning("%s unreadable (%s): rebuilding the block models", path, e)
         return None
+    _log.info("block models of %d blocks reused from %s", len(out), path)
+    return out
+
+
+def _models_of(d: dict) -> list[BlockBalls]:
+    """The models of the arrays of a ``block_models.npz``; ValueError when its counts and its
+    arrays disagree (a file cut short or made by other code)."""
     cb = np.concatenate([[0], np.cumsum(d["n"])])
     cbb = np.concatenate([[0], np.cumsum(d["n_bonds"])])
     cbi = np.concatenate([[0], np.cumsum(d["n_bonds_intact"])])
+    K = len(d["n"])
+    if not (cb[-1] == len(d["pos"]) == len(d["radius"]) == len(d["in_void"])
+            and cbb[-1] == len(d["bonds"]) and cbi[-1] == len(d["bonds_intact"])
+            and len(d["volume"]) == len(d["stats"]) == K):
+        raise ValueError("its per-block counts do not match its arrays")
     out = []
-    for k in range(len(d["n"])):
+    for k in range(K):
         s = slice(cb[k], cb[k + 1])
         out.append(BlockBalls(d["pos"][s], d["radius"][s], d["in_void"][s],
                               d["bonds"][cbb[k]:cbb[k + 1]], d["bonds_intact"][cbi[k]:cbi[k + 1]],
                               float(d["volume"][k]), json.loads(str(d["stats"][k]))))
-    _log.info("block models of %d blocks reused from %s", len(out), path)
     return out

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["radius_classes", "touching_pairs", "touching_pairs_between"]
+__all__ = ["radius_classes", "radius_index", "touching_pairs", "touching_pairs_between"]
 
 
 def radius_classes(radius: np.ndarray, ratio: float = 2.0) -> np.ndarray:
@@ -36,6 +36,31 @@ def radius_classes(radius: np.ndarray, ratio: float = 2.0) -> np.ndarray:
     if np.any(r <= 0):
         raise ValueError("radii must be positive")
     return np.floor(np.log(float(r.max()) / r) / np.log(ratio) + 1e-12).astype(np.int64)
+
+
+def radius_index(pos: np.ndarray, radius: np.ndarray, ratio: float = 2.0) -> list:
+    """The radius classes of a ball set with a k-d tree each: ``[(members, tree, r_max), ...]``
+    (empty classes left out), for repeated :func:`touching_pairs_between` queries."""
+    pos, r = np.asarray(pos, float), np.asarray(radius, float)
+    if len(r) == 0:
+        return []
+    cls = radius_classes(r, ratio)
+    order = np.argsort(cls, kind="stable")
+    bounds = np.searchsorted(cls[order], np.arange(int(cls.max()) + 2))
+    out = []
+    for c in range(int(cls.max()) + 1):
+        m = order[bounds[c]:bounds[c + 1]]
+        if len(m):
+            out.append((m, cKDTree(pos[m]), float(r[m].max())))
+    return out
+
+
+def _sorted(i: np.ndarray, j: np.ndarray, d: np.ndarray):
+    if not len(i):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    i, j, d = np.concatenate(i), np.concatenate(j), np.concatenate(d)
+    order = np.lexsort((j, i))
+    return i[order].astype(np.int64), j[order].astype(np.int64), d[order]
 
 
 def touching_pairs(pos: np.ndarray, radius: np.ndarray, *, gap: float = 0.0,
@@ -68,36 +93,34 @@ def touching_pairs(pos: np.ndarray, radius: np.ndarray, *, gap: float = 0.0,
         raise ValueError("gap must be >= 0")
     if len(r) < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-    cls = radius_classes(r, ratio)
-    members = [np.flatnonzero(cls == c) for c in range(int(cls.max()) + 1)]
-    members = [m for m in members if len(m)]
-    trees = [cKDTree(pos[m]) for m in members]
-    rmax = [float(r[m].max()) for m in members]
-    I, J = [], []
-    for a, (ma, ta) in enumerate(zip(members, trees)):
-        p = ta.query_pairs(2.0 * rmax[a] + gap, output_type="ndarray")
-        I.append(ma[p[:, 0]])
-        J.append(ma[p[:, 1]])
-        for b in range(a + 1, len(members)):
-            m = ta.sparse_distance_matrix(trees[b], rmax[a] + rmax[b] + gap, output_type="ndarray")
-            I.append(ma[m["i"]])
-            J.append(members[b][m["j"]])
-    i, j = np.concatenate(I), np.concatenate(J)
-    i, j = np.minimum(i, j), np.maximum(i, j)
-    d = np.linalg.norm(pos[i] - pos[j], axis=1)
-    hit = d < r[i] + r[j] + gap
-    i, j, d = i[hit], j[hit], d[hit]
-    order = np.lexsort((j, i))
-    return i[order], j[order], d[order]
+    groups = radius_index(pos, r, ratio)
+    I, J, Dd = [], [], []
+
+    def keep(i, j):  # filtered per class pair: the candidates never all sit in memory at once
+        i, j = np.minimum(i, j), np.maximum(i, j)
+        d = np.linalg.norm(pos[i] - pos[j], axis=1)
+        hit = d < r[i] + r[j] + gap
+        I.append(i[hit])
+        J.append(j[hit])
+        Dd.append(d[hit])
+
+    for a, (ma, ta, ra) in enumerate(groups):
+        p = ta.query_pairs(2.0 * ra + gap, output_type="ndarray")
+        keep(ma[p[:, 0]], ma[p[:, 1]])
+        for mb, tb, rb in groups[a + 1:]:
+            m = ta.sparse_distance_matrix(tb, ra + rb + gap, output_type="ndarray")
+            keep(ma[m["i"]], mb[m["j"]])
+    return _sorted(I, J, Dd)
 
 
 def touching_pairs_between(pos_a: np.ndarray, r_a: np.ndarray, pos_b: np.ndarray,
-                           r_b: np.ndarray, *, gap: float = 0.0,
-                           ratio: float = 2.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                           r_b: np.ndarray, *, gap: float = 0.0, ratio: float = 2.0,
+                           index_b: list | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every pair (ball ``i`` of set a, ball ``j`` of set b) with distance ``< r_i + r_j + gap``.
 
     Both sets are searched by radius class (:func:`radius_classes`), so soil balls beside the
     small balls of small blocks query those at their own reach, not at the largest block ball's.
+    ``index_b`` (:func:`radius_index` of set b, same ``ratio``) saves rebuilding b's trees.
 
     Returns
     -------
@@ -114,20 +137,16 @@ def touching_pairs_between(pos_a: np.ndarray, r_a: np.ndarray, pos_b: np.ndarray
         raise ValueError("gap must be >= 0")
     if len(r_a) == 0 or len(r_b) == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-    groups = []
-    for p, r in ((pos_a, r_a), (pos_b, r_b)):
-        cls = radius_classes(r, ratio)
-        ms = [m for m in (np.flatnonzero(cls == c) for c in range(int(cls.max()) + 1)) if len(m)]
-        groups.append([(m, cKDTree(p[m]), float(r[m].max())) for m in ms])
-    I, J = [], []
-    for ma, ta, ra in groups[0]:
-        for mb, tb, rb in groups[1]:
+    ga = radius_index(pos_a, r_a, ratio)
+    gb = radius_index(pos_b, r_b, ratio) if index_b is None else index_b
+    I, J, Dd = [], [], []
+    for ma, ta, ra in ga:
+        for mb, tb, rb in gb:
             m = ta.sparse_distance_matrix(tb, ra + rb + gap, output_type="ndarray")
-            I.append(ma[m["i"]])
-            J.append(mb[m["j"]])
-    i, j = np.concatenate(I), np.concatenate(J)
-    d = np.linalg.norm(pos_a[i] - pos_b[j], axis=1)
-    hit = d < r_a[i] + r_b[j] + gap
-    i, j, d = i[hit], j[hit], d[hit]
-    order = np.lexsort((j, i))
-    return i[order], j[order], d[order]
+            i, j = ma[m["i"]], mb[m["j"]]
+            d = np.linalg.norm(pos_a[i] - pos_b[j], axis=1)
+            hit = d < r_a[i] + r_b[j] + gap
+            I.append(i[hit])
+            J.append(j[hit])
+            Dd.append(d[hit])
+    return _sorted(I, J, Dd)

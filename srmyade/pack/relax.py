@@ -16,7 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
-from srmyade.pack.pairs import touching_pairs
+from srmyade.pack.pairs import radius_index, touching_pairs, touching_pairs_between
 from srmyade.progress import get_logger, progress
 
 __all__ = ["RelaxResult", "relax_soil", "overlap_stats", "PAIR_TYPES"]
@@ -63,14 +63,13 @@ def _soil_pairs(x, r, cut_extra):
     return p[d < r[p[:, 0]] + r[p[:, 1]] + cut_extra]
 
 
-def _block_pairs(x, r, tb, rb, cut_extra):
-    if tb is None:
+def _block_pairs(x, r, bidx, xb, rb, cut_extra):
+    """Soil-block pairs closer than ``r_i + rb_j + cut_extra`` (by radius class: the soil beside
+    small block balls queries them at its own reach)."""
+    if not bidx:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    m = cKDTree(x).sparse_distance_matrix(tb, float(r.max() + rb.max()) + cut_extra,
-                                          output_type="ndarray")
-    i, j = m["i"].astype(np.int64), m["j"].astype(np.int64)
-    ok = m["v"] < r[i] + rb[j] + cut_extra
-    return i[ok], j[ok]
+    i, j, _ = touching_pairs_between(x, r, xb, rb, gap=cut_extra, index_b=bidx)
+    return i, j
 
 
 def _forces(x, r, pairs, bi, bj, xb, rb, R, H, rng):
@@ -186,6 +185,7 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
     x, r_, xb_, rb_ = x0 / s, r / s, xb / s, rb / s
     R, H = 0.5 * diameter / s, height / s
     tb = cKDTree(xb_) if len(xb_) else None
+    bidx = radius_index(xb_, rb_)
     cen = np.zeros((0, 3))
     if len(rb):
         if block_centres is None:
@@ -194,7 +194,7 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
             cen = np.column_stack([np.bincount(own, xb_[:, k], K) for k in range(3)]) / cnt[:, None]
         else:
             cen = np.asarray(block_centres, float).reshape(-1, 3) / s
-    geo = (r_, xb_, rb_, tb, R, H)
+    geo = (r_, xb_, rb_, tb, R, H, bidx)
     history: list = []
     it_total, worst, reason = 0, np.inf, "max_iter"
     with progress(total=max_iter, desc=desc, unit="step") as bar:
@@ -219,14 +219,14 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
 def _fire(x, geo, tol, budget, patience, rng, history, it0, bar):
     """One FIRE round (:func:`srmyade.pack.fire.fire`, :data:`SOIL` constants); returns
     (x, worst, reason, iterations)."""
-    r_, xb_, rb_, tb, R, H = geo
+    r_, xb_, rb_, tb, R, H, bidx = geo
     skin = 0.3
     nb = {}
     best = {"worst": np.inf, "it": 0}
 
     def rebuild(y):
         nb["pairs"] = _soil_pairs(y, r_, skin)
-        nb["block"] = _block_pairs(y, r_, tb, rb_, skin)
+        nb["block"] = _block_pairs(y, r_, bidx, xb_, rb_, skin)
         nb["ref"] = y.copy()
 
     def forces(y):  # the lists are refreshed before the evaluation
@@ -276,7 +276,7 @@ def _free_spot(p0, ri, geo, soil_tree, soil_r, self_index, directions, reach, rn
     the blocks, the walls and the other soil balls; else the candidate clear of the blocks and
     walls with the most room among the soil. Candidates: steps of ri/4 along ``directions`` up to
     ``reach``, and 4000 random points in the box. None if no candidate clears the blocks."""
-    r_, xb_, rb_, tb, R, H = geo
+    r_, xb_, rb_, tb, R, H, bidx = geo
     t = np.arange(0.25, reach + 0.25, 0.25) * ri
     near = (p0[None, None, :] + t[None, :, None] * directions[:, None, :]).reshape(-1, 3)
     n = 4000
@@ -300,12 +300,12 @@ def _escape(x, geo, own, cen, tol, rng) -> bool:
     """Move every soil ball still overlapping anything by more than ``tol`` (worst first) to the
     nearest spot clear of the blocks and walls, preferring spots clear of the soil too (in
     place). Returns whether any ball moved."""
-    r_, xb_, rb_, tb, R, H = geo
+    r_, xb_, rb_, tb, R, H, bidx = geo
     n = len(x)
     worst = np.max(np.column_stack([np.hypot(x[:, 0], x[:, 1]) + r_ - R, r_ - x[:, 2],
                                     x[:, 2] + r_ - H]), axis=1) / r_
     block_of = np.full(n, -1)
-    bi, bj = _block_pairs(x, r_, tb, rb_, 0.0)
+    bi, bj = _block_pairs(x, r_, bidx, xb_, rb_, 0.0)
     if len(bi):
         ov = (r_[bi] + rb_[bj] - np.linalg.norm(x[bi] - xb_[bj], axis=1)) / \
             np.minimum(r_[bi], rb_[bj])

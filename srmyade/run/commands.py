@@ -56,6 +56,8 @@ def _dst(args: argparse.Namespace) -> int:
     from srmyade.run.dst import resume_dst, run_dst
 
     if args.resume:
+        if args.time_steps:
+            raise InputError("--time-steps times a fresh scene; it cannot be combined with --resume")
         summary = resume_dst(args.resume, threads=args.threads, mpi=args.mpi)
         print(f"resumed {args.resume}: status {summary.get('status')}, "
               f"peak {summary.get('peak_shear_stress_kpa')} kPa")

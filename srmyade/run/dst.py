@@ -40,6 +40,10 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
         (DivergenceError when the run diverged: its summary and last checkpoint stay).
     """
     threads = threads or cfg.dst.threads
+    mpi = cfg.dst.mpi_ranks if mpi is None else mpi
+    if time_steps and mpi:
+        raise InputError(f"--time-steps times a serial run; this one asks for {mpi} MPI ranks "
+                         "(--mpi / dst.mpi_ranks): use --mpi 0")
     run_dir = export_dst(sample_dir, out_dir, variant=variant, normal_stress_kpa=normal_stress_kpa,
                          cfg=cfg, threads=threads)
     est = estimate_run(run_dir, threads=threads)
@@ -54,7 +58,6 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
         write_json(run_dir / "spec.json", spec)
     if not run:
         return run_dir, {}
-    mpi = cfg.dst.mpi_ranks if mpi is None else mpi
     summary = _runner(mpi)(run_dir, "run_dst.py", threads=threads, timeout_s=cfg.dst.timeout_s,
                            show_progress=show_progress)
     if time_steps and summary.get("status") == "timed":
