@@ -101,7 +101,10 @@ class _LineProgress:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is not None and not self._closed:  # an error: no "done" line
+            self._closed = True
+            return
         self.close()
 
 

@@ -23,6 +23,12 @@ def sample(tmp_path_factory):
     a["frac_center_world"] = np.array([[0.0, 0.0, 0.04], [0.042, 0.0, 0.04]])
     a["frac_half_extents"] = np.full((2, 3), 0.002)
     a["frac_rotation_world"] = np.stack([np.eye(3)] * 2)
+    K = len(a["block_size_mm"])
+    a["block_pos"] = np.array([[0.0, 0.0, 0.04], [0.042, 0.0, 0.04]])
+    a["block_rotation"] = np.stack([np.eye(3)] * K)
+    a["block_generated_index"] = np.array([7, 3], np.int64)
+    n_soil = int(np.count_nonzero(a["ball_owner"] < 0))
+    a["soil_overlap_degree"] = np.linspace(0.0, 0.5, n_soil)  # a distinct value per soil ball
     return d, a
 
 
@@ -60,6 +66,9 @@ def test_slice_keeps_whole_blocks_and_inside_balls(sample):
         assert np.allclose(np.sort(d_new), np.sort(d_old))
     assert np.array_equal(s["frac_block"], np.zeros(1, np.int64))
     assert np.allclose(s["frac_center_world"], [[0.0, 0.0, 0.04 - z0]])
+    assert np.allclose(s["block_pos"], [[0.0, 0.0, 0.04 - z0]])
+    assert s["block_generated_index"].tolist() == [7]
+    assert np.array_equal(s["soil_overlap_degree"], a["soil_overlap_degree"][inside[ao < 0]])
     assert float(s["box_diameter"]) == D and float(s["box_split_z"]) == pytest.approx(0.5 * H)
 
 

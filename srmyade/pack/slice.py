@@ -20,7 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from srmyade.errors import InputError
+from srmyade.pack.resolution import policy_record
 from srmyade.pack.sample_io import load_sample, save_sample
+from srmyade.pack.soil import union_porosity
 from srmyade.provenance import provenance, write_json
 
 __all__ = ["slice_sample", "write_slice", "main"]
@@ -115,6 +117,22 @@ def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None 
     return out
 
 
+def _slice_policy(parent: dict | None, s: dict) -> dict | None:
+    """The parent's resolution policy with its per-class counts redone over the slice's blocks."""
+    if not parent or not parent.get("classes"):
+        return None
+    from types import SimpleNamespace
+
+    rows = parent["classes"]
+    bb = SimpleNamespace(
+        resolution_by_size=[SimpleNamespace(d_max_mm=r["D_max_mm"], rmax_over_D=r["rmax_over_D"])
+                            for r in rows[:-1]],
+        rmax_over_D=rows[-1]["rmax_over_D"], rmin_over_rmax=parent.get("rmin_over_rmax", 0.4))
+    if "bonds_intact" not in s:
+        return None
+    return policy_record(bb, s, parent.get("calibration_rmax_over_D"))
+
+
 def write_slice(sample_dir, out_dir, diameter: float, height: float,
                 z0: float | None = None) -> Path:
     """Slice ``SAMPLE_DIR/sample.npz`` into ``OUT/sample.npz`` + ``OUT/sample.json`` (counts,
@@ -142,10 +160,13 @@ def write_slice(sample_dir, out_dir, diameter: float, height: float,
                    "n_bonds_intact": int(len(s.get("bonds_intact", []))),
                    "n_fractures": int(len(s.get("frac_block", [])))},
         "vbp_reached_pct": 100 * v_blocks / v_box,
+        "porosity": union_porosity(s["ball_pos"][~void], s["ball_radius"][~void], v_box),
         "porosity_balls": por, "porosity_paper": por,
         "soil_protocol": parent.get("soil_protocol"),
-        "locked_in_mean_stress_kpa": parent.get("locked_in_mean_stress_kpa"),
-        "resolution_policy": parent.get("resolution_policy"),
+        # the parent's was measured over its whole box; a slice's own is not measured
+        "locked_in_mean_stress_kpa": None,
+        "parent_locked_in_mean_stress_kpa": parent.get("locked_in_mean_stress_kpa"),
+        "resolution_policy": _slice_policy(parent.get("resolution_policy"), s),
     }
     write_json(out / "sample.json", provenance(None, stage="slice", **info))
     return path
