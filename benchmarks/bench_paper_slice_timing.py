@@ -36,6 +36,8 @@ def main() -> None:
     ap.add_argument("--variant", default="fractured")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--config", default="docs/configs/paper_build.yaml")
+    ap.add_argument("--cut-blocks", action="store_true",
+                    help="slices keep the inner part of the blocks they cut (the parent's density)")
     ap.add_argument("--out", default=None, help="work directory (default SAMPLE_DIR/slices)")
     a = ap.parse_args()
     base = Path(a.out or Path(a.sample_dir) / "slices")
@@ -45,19 +47,22 @@ def main() -> None:
     rows = []
     for sl in a.slices:
         d_mm, h_mm = (float(x) for x in sl.split("x"))
-        sd = base / f"slice_{sl}"
+        tag = f"{sl}{'_cut' if a.cut_blocks else ''}"
+        sd = base / f"slice_{tag}"
         t0 = time.time()
         if not (sd / "sample.npz").is_file():
-            write_slice(a.sample_dir, sd, 1e-3 * d_mm, 1e-3 * h_mm)
+            write_slice(a.sample_dir, sd, 1e-3 * d_mm, 1e-3 * h_mm, whole_blocks=not a.cut_blocks)
         t_slice = time.time() - t0
-        rd, summ = run_dst(sd, base / f"timed_{sl}_{a.variant}", variant=a.variant,
+        meta = json.loads((sd / "sample.json").read_text())
+        rd, summ = run_dst(sd, base / f"timed_{tag}_{a.variant}", variant=a.variant,
                            normal_stress_kpa=100.0, cfg=cfg, threads=a.threads,
                            show_progress=False, time_steps=a.steps)
         t = summ["timing"]
         cmp_ = json.loads((rd / "timing.json").read_text())
         per_ball_step = t["s_per_step"] / summ["n_balls"]
         # the paper sample's own DST: its balls, the estimate's steps for the whole sample
-        rows.append({"slice_mm": sl, "balls": summ["n_balls"], "bonds": summ["n_bonds"],
+        rows.append({"slice_mm": tag, "porosity_balls": round(meta["porosity_balls"], 3),
+                     "balls": summ["n_balls"], "bonds": summ["n_bonds"],
                      "interactions": t["n_interactions"], "slice_s": round(t_slice, 1),
                      "scene_build_s": round(t["scene_build_s"], 1),
                      "s_per_step": t["s_per_step"], "particle_steps_per_s": t["particle_steps_per_s"],
@@ -66,10 +71,10 @@ def main() -> None:
                      "peak_rss_mb": round(t["peak_rss_mb"]),
                      "full_sample_s_per_step": per_ball_step * n_full})
     print(f"{a.variant}, {a.steps} steps, -j{a.threads}; the whole sample: {n_full} balls")
-    print(table(rows, ["slice_mm", "balls", "bonds", "interactions", "slice_s", "scene_build_s",
+    print(table(rows, ["slice_mm", "porosity_balls", "balls", "bonds", "interactions", "slice_s", "scene_build_s",
                        "s_per_step", "particle_steps_per_s", "us_per_ball_step",
                        "measured_over_estimate", "peak_rss_mb", "full_sample_s_per_step"]))
-    est_dir = base / f"timed_{a.slices[-1]}_{a.variant}"
+    est_dir = base / f"timed_{a.slices[-1]}{'_cut' if a.cut_blocks else ''}_{a.variant}"
     est = estimate_run(est_dir, threads=a.threads)
     print(f"estimate of the largest slice: {est}")
 

@@ -85,3 +85,18 @@ def test_slice_cli_and_bad_sizes(sample, tmp_path):
         slice_sample(a, 0.2, 0.05)
     with pytest.raises(InputError, match="leaves the box"):
         slice_sample(a, 0.06, 0.05, z0=0.05)
+
+
+def test_cut_blocks_keep_every_ball_inside(sample):
+    _, a = sample
+    D, H = 0.07, 0.05  # its wall cuts the second block (x 0.030-0.054 m)
+    s = slice_sample(a, D, H, whole_blocks=False)
+    z0 = 0.5 * (float(a["box_height"]) - H)
+    ap, ar, ao = a["ball_pos"], a["ball_radius"], a["ball_owner"]
+    z = ap[:, 2] - z0
+    inside = (np.hypot(ap[:, 0], ap[:, 1]) + ar <= 0.5 * D) & (z - ar >= 0) & (z + ar <= H)
+    assert len(s["ball_radius"]) == int(inside.sum())
+    assert len(s["block_size_mm"]) == 2  # the wall block keeps its inner part
+    assert 0 < np.count_nonzero(s["ball_owner"] == 1) < np.count_nonzero(ao == 1)
+    b = a["bonds"]
+    assert len(s["bonds"]) == int(np.count_nonzero(inside[b[:, 0]] & inside[b[:, 1]]))

@@ -245,7 +245,9 @@ def grow(spec, ids, owner, r_final, volume, lid, area):
             # far below the limit the packing is loose: grow faster
             fast = 4.0 if st["mean_stress_pa"] < 0.1 * p_lim else 1.0
             m = min(1.0 + fast * rate, 1.0 / alpha)
-            alpha = min(alpha * m, 1.0)
+            alpha = alpha * m
+            if alpha >= 1.0 - 1e-12:  # alpha * (1 / alpha) can round to 1 - 1e-16: full size
+                alpha = 1.0
             for i in soil:
                 _set_radius(O.bodies[i], r_fin[i] if alpha >= 1.0 else
                             min(O.bodies[i].shape.radius * m, r_fin[i]), rho)

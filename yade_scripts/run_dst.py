@@ -35,11 +35,11 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)) if "__file__" in globals() else ".")
 sys.path.insert(0, os.getcwd())
 import srm_common as sc  # noqa: E402
-T_START = time.time()  # the script's start: scene build time of a timed run
 from srm_contract import EXIT_BAD_RUN_DIR, EXIT_DIVERGED, SOIL, peak_of  # noqa: E402
 from yade import O, geom, utils  # noqa: E402
 
 RUN_DIR = os.getcwd()
+T_START = time.time()  # the script's start: scene build time of a timed run
 #: serial (``srm_common.SerialWorld``) or ``yade.mpy`` subdomains (``srm_mpi.Parallel``, main())
 WORLD = sc.SerialWorld()
 srm_mpi = None  # imported by main() under mpiexec (srm_mpi.py is copied for --mpi runs)

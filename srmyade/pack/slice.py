@@ -8,8 +8,9 @@ Usage::
 
     python -m srmyade.pack.slice SAMPLE_DIR --diameter-mm 280 --height-mm 200 --out DIR
 
-A block is kept when every one of its balls lies inside the slice, a soil ball when it does;
-the slice's box is the sub-cylinder (floor at z = 0, split at mid-height).
+A block is kept when every one of its balls lies inside the slice (``--cut-blocks``: every ball
+inside is kept, cut blocks too), a soil ball when it does; the slice's box is the sub-cylinder
+(floor at z = 0, split at mid-height).
 """
 from __future__ import annotations
 
@@ -32,7 +33,8 @@ _BLOCK_ARRAYS = ("block_size_mm", "block_volume_mm3", "block_class", "block_gene
 _FRACTURE_ARRAYS = ("frac_center_world", "frac_half_extents", "frac_rotation_world")
 
 
-def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None = None) -> dict:
+def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None = None, *,
+                 whole_blocks: bool = True) -> dict:
     """The sample arrays of the coaxial cylinder ``diameter x height`` starting at ``z0``.
 
     Parameters
@@ -43,6 +45,10 @@ def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None 
         The slice (m); at most the sample's box.
     z0 : float, optional
         Height of the slice's floor above the box floor (m); default: centred in the box.
+    whole_blocks : bool
+        True: a block is kept whole or not at all (the slice has holes where the cut blocks
+        were). False: every ball inside is kept, so blocks the slice's wall cuts keep their
+        inner part (the parent's density, for timing; their sizes are the whole blocks').
 
     Returns
     -------
@@ -72,8 +78,14 @@ def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None 
     n_blocks = len(arrays["block_size_mm"])
     out_of = np.zeros(n_blocks, bool)  # blocks with any ball outside
     np.logical_or.at(out_of, own[(own >= 0) & ~inside], True)
-    kept_block = ~out_of & (np.bincount(own[own >= 0], minlength=n_blocks) > 0)
-    keep = np.where(own >= 0, kept_block[np.maximum(own, 0)], inside)
+    has_balls = np.bincount(own[own >= 0], minlength=n_blocks) > 0
+    if whole_blocks:
+        kept_block = ~out_of & has_balls
+        keep = np.where(own >= 0, kept_block[np.maximum(own, 0)], inside)
+    else:
+        keep = inside
+        kept_block = np.zeros(n_blocks, bool)
+        kept_block[own[keep & (own >= 0)]] = True
     if not keep.any():
         raise InputError(f"a {1e3 * diameter:g} x {1e3 * height:g} mm slice keeps no ball")
     new_ball = np.full(len(r), -1, np.int64)
@@ -134,11 +146,11 @@ def _slice_policy(parent: dict | None, s: dict) -> dict | None:
 
 
 def write_slice(sample_dir, out_dir, diameter: float, height: float,
-                z0: float | None = None) -> Path:
+                z0: float | None = None, *, whole_blocks: bool = True) -> Path:
     """Slice ``SAMPLE_DIR/sample.npz`` into ``OUT/sample.npz`` + ``OUT/sample.json`` (counts,
     porosity on ball volumes, the parent sample and the slice's place in it)."""
     arrays = load_sample(sample_dir)
-    s = slice_sample(arrays, diameter, height, z0)
+    s = slice_sample(arrays, diameter, height, z0, whole_blocks=whole_blocks)
     out = Path(out_dir)
     path = save_sample(out / "sample.npz", s)
     own, void = s["ball_owner"], s.get("ball_in_void", np.zeros(len(s["ball_owner"]), bool))
@@ -153,6 +165,7 @@ def write_slice(sample_dir, out_dir, diameter: float, height: float,
     info = {
         "slice_of": str(Path(sample_dir).resolve()),
         "slice": {"diameter_mm": 1e3 * diameter, "height_mm": 1e3 * height,
+                  "whole_blocks": bool(whole_blocks),
                   "z0_mm": 1e3 * (0.5 * (float(arrays["box_height"]) - height) if z0 is None else z0)},
         "counts": {"n_balls": int(len(own)), "n_block_balls": int(np.count_nonzero(own >= 0)),
                    "n_soil_balls": int(np.count_nonzero(own < 0)),
@@ -180,10 +193,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--height-mm", type=float, required=True)
     ap.add_argument("--z0-mm", type=float, default=None, help="slice floor above the box floor "
                                                               "(default: centred)")
+    ap.add_argument("--cut-blocks", action="store_true",
+                    help="keep every ball inside, also of blocks the slice cuts (default: whole "
+                         "blocks only)")
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     path = write_slice(a.sample_dir, a.out, 1e-3 * a.diameter_mm, 1e-3 * a.height_mm,
-                       None if a.z0_mm is None else 1e-3 * a.z0_mm)
+                       None if a.z0_mm is None else 1e-3 * a.z0_mm, whole_blocks=not a.cut_blocks)
     meta = json.loads((Path(a.out) / "sample.json").read_text())
     c = meta["counts"]
     print(f"slice -> {path}: {c['n_blocks']} blocks, {c['n_block_balls']} block balls, "
