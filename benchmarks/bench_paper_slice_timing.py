@@ -38,6 +38,9 @@ def main() -> None:
     ap.add_argument("--config", default="docs/configs/paper_build.yaml")
     ap.add_argument("--cut-blocks", action="store_true",
                     help="slices keep the inner part of the blocks they cut (the parent's density)")
+    ap.add_argument("--max-soil-overlap", type=float, default=None,
+                    help="drop soil with an Eq. 20 overlap degree above this (0: no soil in the "
+                         "blocks: an unbalanced paper-protocol sample then stays at rest)")
     ap.add_argument("--out", default=None, help="work directory (default SAMPLE_DIR/slices)")
     a = ap.parse_args()
     base = Path(a.out or Path(a.sample_dir) / "slices")
@@ -47,11 +50,13 @@ def main() -> None:
     rows = []
     for sl in a.slices:
         d_mm, h_mm = (float(x) for x in sl.split("x"))
-        tag = f"{sl}{'_cut' if a.cut_blocks else ''}"
+        tag = (f"{sl}{'_cut' if a.cut_blocks else ''}"
+               f"{'' if a.max_soil_overlap is None else f'_O{a.max_soil_overlap:g}'}")
         sd = base / f"slice_{tag}"
         t0 = time.time()
         if not (sd / "sample.npz").is_file():
-            write_slice(a.sample_dir, sd, 1e-3 * d_mm, 1e-3 * h_mm, whole_blocks=not a.cut_blocks)
+            write_slice(a.sample_dir, sd, 1e-3 * d_mm, 1e-3 * h_mm, whole_blocks=not a.cut_blocks,
+                        max_soil_overlap=a.max_soil_overlap)
         t_slice = time.time() - t0
         meta = json.loads((sd / "sample.json").read_text())
         rd, summ = run_dst(sd, base / f"timed_{tag}_{a.variant}", variant=a.variant,
@@ -74,9 +79,7 @@ def main() -> None:
     print(table(rows, ["slice_mm", "porosity_balls", "balls", "bonds", "interactions", "slice_s", "scene_build_s",
                        "s_per_step", "particle_steps_per_s", "us_per_ball_step",
                        "measured_over_estimate", "peak_rss_mb", "full_sample_s_per_step"]))
-    est_dir = base / f"timed_{a.slices[-1]}{'_cut' if a.cut_blocks else ''}_{a.variant}"
-    est = estimate_run(est_dir, threads=a.threads)
-    print(f"estimate of the largest slice: {est}")
+    print(f"estimate of the largest slice: {estimate_run(rd, threads=a.threads)}")
 
 
 if __name__ == "__main__":

@@ -100,3 +100,13 @@ def test_cut_blocks_keep_every_ball_inside(sample):
     assert 0 < np.count_nonzero(s["ball_owner"] == 1) < np.count_nonzero(ao == 1)
     b = a["bonds"]
     assert len(s["bonds"]) == int(np.count_nonzero(inside[b[:, 0]] & inside[b[:, 1]]))
+
+
+def test_max_soil_overlap_drops_the_soil_sunk_into_blocks(sample):
+    _, a = sample
+    D, H = float(a["box_diameter"]), float(a["box_height"])
+    s = slice_sample(a, D, H, 0.0, max_soil_overlap=0.25)
+    O = a["soil_overlap_degree"]
+    assert np.count_nonzero(s["ball_owner"] < 0) == int(np.count_nonzero(O <= 0.25))
+    assert s["soil_overlap_degree"].max() <= 0.25
+    assert np.count_nonzero(s["ball_owner"] >= 0) == np.count_nonzero(a["ball_owner"] >= 0)

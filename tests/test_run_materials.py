@@ -168,17 +168,17 @@ def test_paper_scale_estimate_numbers():
 
 
 def test_paper_scale_srm_estimate_counts_the_paper_sample():
-    """The printed S-RM projection is the paper sample's (5.5 M balls, 0.2 mm balls in its 10 mm
-    blocks at D/20), not a 1.5e5-ball guess: dt = 0.5 r_min sqrt(rho / E)."""
+    """The printed S-RM projection is the built paper sample's (4.67 M balls in its fractured
+    variant, 0.2 mm balls in its 10 mm blocks at D/20), not a guess: dt = 0.5 r_min sqrt(rho / E)."""
     from srmyade.run.estimate import PAPER_BLOCK_R_MIN, PAPER_SRM_BALLS, format_paper_scale, paper_scale_estimate
 
-    assert PAPER_SRM_BALLS == 5_500_000 and PAPER_BLOCK_R_MIN == pytest.approx(2e-4)
+    assert PAPER_SRM_BALLS == 4_672_520 and PAPER_BLOCK_R_MIN == pytest.approx(2e-4)
     e = paper_scale_estimate(threads=2, n_balls=PAPER_SRM_BALLS, block_r_min=PAPER_BLOCK_R_MIN)
     dt = 0.5 * 2e-4 * math.sqrt(2500.0 / (0.5 * math.pi * 110e6))
     assert e["timestep_s"] == pytest.approx(dt) and dt == pytest.approx(3.80e-7, rel=1e-2)
-    assert e["wall_time_s"] == pytest.approx(5.5e6 * e["steps"] / 7.8e5)
+    assert e["wall_time_s"] == pytest.approx(4_672_520 * e["steps"] / 7.8e5)
     line = format_paper_scale(2)
-    assert "5.5 M balls" in line and f"{e['wall_time_s'] / 86400:.0f} days" in line
+    assert "4.7 M balls" in line and f"{e['wall_time_s'] / 86400:.0f} days" in line
 
 
 def test_estimate_uses_the_density_scaling_time_step(sample_dir, tmp_path):

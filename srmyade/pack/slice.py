@@ -34,7 +34,7 @@ _FRACTURE_ARRAYS = ("frac_center_world", "frac_half_extents", "frac_rotation_wor
 
 
 def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None = None, *,
-                 whole_blocks: bool = True) -> dict:
+                 whole_blocks: bool = True, max_soil_overlap: float | None = None) -> dict:
     """The sample arrays of the coaxial cylinder ``diameter x height`` starting at ``z0``.
 
     Parameters
@@ -49,6 +49,10 @@ def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None 
         True: a block is kept whole or not at all (the slice has holes where the cut blocks
         were). False: every ball inside is kept, so blocks the slice's wall cuts keep their
         inner part (the parent's density, for timing; their sizes are the whole blocks').
+    max_soil_overlap : float, optional
+        Drop the soil balls whose Eq. 20 overlap degree (``soil_overlap_degree``) is above this
+        (0: only soil touching no block): a `paper`-protocol sample without its balancing then
+        does not blow its blocks apart in the first steps (for timing a scene at rest).
 
     Returns
     -------
@@ -86,6 +90,12 @@ def slice_sample(arrays: dict, diameter: float, height: float, z0: float | None 
         keep = inside
         kept_block = np.zeros(n_blocks, bool)
         kept_block[own[keep & (own >= 0)]] = True
+    if max_soil_overlap is not None:
+        if "soil_overlap_degree" not in arrays:
+            raise InputError("max_soil_overlap needs the sample's soil_overlap_degree; rebuild it")
+        O_ = np.zeros(len(r))
+        O_[own < 0] = arrays["soil_overlap_degree"]
+        keep &= (own >= 0) | (O_ <= float(max_soil_overlap))
     if not keep.any():
         raise InputError(f"a {1e3 * diameter:g} x {1e3 * height:g} mm slice keeps no ball")
     new_ball = np.full(len(r), -1, np.int64)
@@ -146,11 +156,13 @@ def _slice_policy(parent: dict | None, s: dict) -> dict | None:
 
 
 def write_slice(sample_dir, out_dir, diameter: float, height: float,
-                z0: float | None = None, *, whole_blocks: bool = True) -> Path:
+                z0: float | None = None, *, whole_blocks: bool = True,
+                max_soil_overlap: float | None = None) -> Path:
     """Slice ``SAMPLE_DIR/sample.npz`` into ``OUT/sample.npz`` + ``OUT/sample.json`` (counts,
     porosity on ball volumes, the parent sample and the slice's place in it)."""
     arrays = load_sample(sample_dir)
-    s = slice_sample(arrays, diameter, height, z0, whole_blocks=whole_blocks)
+    s = slice_sample(arrays, diameter, height, z0, whole_blocks=whole_blocks,
+                     max_soil_overlap=max_soil_overlap)
     out = Path(out_dir)
     path = save_sample(out / "sample.npz", s)
     own, void = s["ball_owner"], s.get("ball_in_void", np.zeros(len(s["ball_owner"]), bool))
@@ -165,7 +177,7 @@ def write_slice(sample_dir, out_dir, diameter: float, height: float,
     info = {
         "slice_of": str(Path(sample_dir).resolve()),
         "slice": {"diameter_mm": 1e3 * diameter, "height_mm": 1e3 * height,
-                  "whole_blocks": bool(whole_blocks),
+                  "whole_blocks": bool(whole_blocks), "max_soil_overlap": max_soil_overlap,
                   "z0_mm": 1e3 * (0.5 * (float(arrays["box_height"]) - height) if z0 is None else z0)},
         "counts": {"n_balls": int(len(own)), "n_block_balls": int(np.count_nonzero(own >= 0)),
                    "n_soil_balls": int(np.count_nonzero(own < 0)),
@@ -196,10 +208,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cut-blocks", action="store_true",
                     help="keep every ball inside, also of blocks the slice cuts (default: whole "
                          "blocks only)")
+    ap.add_argument("--max-soil-overlap", type=float, default=None,
+                    help="drop soil balls with an Eq. 20 overlap degree above this (0-1)")
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     path = write_slice(a.sample_dir, a.out, 1e-3 * a.diameter_mm, 1e-3 * a.height_mm,
-                       None if a.z0_mm is None else 1e-3 * a.z0_mm, whole_blocks=not a.cut_blocks)
+                       None if a.z0_mm is None else 1e-3 * a.z0_mm, whole_blocks=not a.cut_blocks,
+                       max_soil_overlap=a.max_soil_overlap)
     meta = json.loads((Path(a.out) / "sample.json").read_text())
     c = meta["counts"]
     print(f"slice -> {path}: {c['n_blocks']} blocks, {c['n_block_balls']} block balls, "

@@ -122,9 +122,11 @@ def paper_scale_estimate(*, threads: int = 2, n_balls: int = 78000, soil_r_min: 
             "wall_time_s": n_balls * steps / _throughput(threads), "threads": threads}
 
 
-# the paper's S-RM sample (docs/benchmarks.md, pack): 4085 blocks x ~1330 balls at r_max = D/20,
-# + ~0.13 M soil balls; its smallest balls are those of the 10 mm blocks, 0.4 x 0.5 mm
-PAPER_SRM_BALLS = 5_500_000
+# the paper's S-RM sample as built here (2026-12-18, docs/benchmarks.md, "The paper sample,
+# built"): its `fractured` variant has 4 672 520 balls (4125 blocks x 1116 balls at r_max = D/20 +
+# 73 432 soil balls); its smallest balls are those of the 10 mm blocks, 0.4 x 0.5 mm. A 500-step
+# timing of a 280 x 200 mm slice of it at rest ran at 0.86 x this estimate's cost per step.
+PAPER_SRM_BALLS = 4_672_520
 PAPER_BLOCK_R_MIN = 0.4 * 0.05 * 0.010
 
 
@@ -142,6 +144,7 @@ def format_paper_scale(threads: int = 2) -> str:
     s = paper_scale_estimate(threads=threads)
     b = paper_scale_estimate(threads=threads, n_balls=PAPER_SRM_BALLS, block_r_min=PAPER_BLOCK_R_MIN)
     return (f"paper scale (extrapolated): soil DST {s['n_balls']} balls ~{s['steps']:.2g} steps "
-            f"~{_human(s['wall_time_s'])}; S-RM DST ~{b['n_balls'] / 1e6:.1f} M balls (4085 blocks "
-            f"at D/20, block r_min {1e3 * PAPER_BLOCK_R_MIN:.1f} mm, dt {b['timestep_s']:.2g} s) "
+            f"~{_human(s['wall_time_s'])}; S-RM DST ~{b['n_balls'] / 1e6:.1f} M balls (the built "
+            f"paper sample: 4125 blocks at D/20, block r_min {1e3 * PAPER_BLOCK_R_MIN:.1f} mm, dt "
+            f"{b['timestep_s']:.2g} s) "
             f"~{b['steps']:.2g} steps ~{_human(b['wall_time_s'])} on {threads} thread(s)")
