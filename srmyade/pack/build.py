@@ -19,7 +19,7 @@ from srmyade.pack.relax import overlap_stats, relax_soil
 from srmyade.pack.resolution import block_rmax_over_D, calibrated_rmax_over_D, policy_record
 from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
 from srmyade.pack.shapes import RadialShape
-from srmyade.pack.soil import overlap_degree, porosity_curve, soil_fill, union_porosity
+from srmyade.pack.soil import ball_porosity, overlap_degree, porosity_curve, soil_fill, union_porosity
 from srmyade.pack.template import template_packing
 from srmyade.pack.threshold import PorosityUnreachable, curve_feasibility, plot_threshold_curve, relaxed_threshold
 from srmyade.progress import get_logger, progress
@@ -125,19 +125,19 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None,
     if cached is not None and len(cached) == K:
         models = cached
     else:
-        models = _new_block_models(generated, bb_cfg, p, fr_of, seed, jobs)
+        models = _new_block_models(generated, bb_cfg, p, fr_of, vol, seed, jobs)
         if cache is not None:
             save_block_models(cache, models, key)
     return BlockSet(models, np.asarray(generated.block_D_mm, float), vol,
                     np.asarray(generated.block_class, int), fr_of)
 
 
-def _new_block_models(generated, bb_cfg, p: dict, fr_of: list, seed, jobs) -> list[BlockBalls]:
+def _new_block_models(generated, bb_cfg, p: dict, fr_of: list, vol: np.ndarray, seed,
+                      jobs) -> list[BlockBalls]:
     K = int(generated.n_blocks)
     template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
     seeds = seed.spawn(K)
     D = np.asarray(generated.block_D_mm, float) * 1e-3
-    vol = np.asarray(generated.block_volume_mm3, float) * 1e-9
     res = block_rmax_over_D(generated.block_D_mm, bb_cfg)
     jobs_ = [(generated.block_coeffs[k], float(generated.block_scale[k]), fr_of[k], D[k], vol[k],
               float(res[k]), p, seeds[k]) for k in range(K)]
@@ -419,13 +419,6 @@ class CompactionJammed(InputError):
         self.advice: float | None = None
 
 
-def _ball_porosity(arrays: dict, radius: np.ndarray) -> float:
-    """``1 - sum V_ball / V_box`` of the fractured-set balls (void balls excluded) at ``radius``."""
-    v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
-    keep = ~arrays["ball_in_void"]
-    return float(1.0 - np.sum(4.0 / 3.0 * np.pi * radius[keep] ** 3) / v_box)
-
-
 def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: int) -> dict:
     """The grown sample, or :class:`CompactionJammed` with the porosity reached.
 
@@ -435,7 +428,7 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
     if summary.get("jammed"):  # the soil at the largest size seen below the stress limit
         r_reached = r_reached * np.where(arrays["ball_owner"] < 0, summary["alpha_below_limit"]
                                          / summary["alpha_reached"], 1.0)
-    por_reached = _ball_porosity(arrays, r_reached)
+    por_reached = ball_porosity(arrays, r_reached)
     summary["porosity_reached"] = por_reached
     if summary.get("jammed"):
         why = (f"jammed at {summary['alpha_below_limit']:.4f} of its size (mean stress above "
@@ -609,7 +602,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     keep = ~arrays["ball_in_void"]
     v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
     info["porosity"] = union_porosity(arrays["ball_pos"][keep], arrays["ball_radius"][keep], v_box)
-    info["porosity_balls"] = _ball_porosity(arrays, arrays["ball_radius"])
+    info["porosity_balls"] = ball_porosity(arrays, arrays["ball_radius"])
     soil = arrays["ball_owner"] < 0
     info["porosity_blocks_solid"] = float(
         1.0 - (np.sum(arrays["block_volume_mm3"]) * 1e-9

@@ -55,6 +55,15 @@ def radius_index(pos: np.ndarray, radius: np.ndarray, ratio: float = 2.0) -> lis
     return out
 
 
+def _keep_touching(out: tuple, i, j, pos_a, r_a, pos_b, r_b, gap: float) -> None:
+    """Append the candidates ``(i of a, j of b)`` closer than ``r_i + r_j + gap`` to the lists
+    ``out = (I, J, D)``: filtered per class pair, so the candidates never all sit in memory."""
+    d = np.linalg.norm(pos_a[i] - pos_b[j], axis=1)
+    hit = d < r_a[i] + r_b[j] + gap
+    for lst, v in zip(out, (i, j, d)):
+        lst.append(v[hit])
+
+
 def _sorted(i: np.ndarray, j: np.ndarray, d: np.ndarray):
     if not len(i):
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
@@ -94,15 +103,10 @@ def touching_pairs(pos: np.ndarray, radius: np.ndarray, *, gap: float = 0.0,
     if len(r) < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
     groups = radius_index(pos, r, ratio)
-    I, J, Dd = [], [], []
+    out: tuple = ([], [], [])
 
-    def keep(i, j):  # filtered per class pair: the candidates never all sit in memory at once
-        i, j = np.minimum(i, j), np.maximum(i, j)
-        d = np.linalg.norm(pos[i] - pos[j], axis=1)
-        hit = d < r[i] + r[j] + gap
-        I.append(i[hit])
-        J.append(j[hit])
-        Dd.append(d[hit])
+    def keep(i, j):
+        _keep_touching(out, np.minimum(i, j), np.maximum(i, j), pos, r, pos, r, gap)
 
     for a, (ma, ta, ra) in enumerate(groups):
         p = ta.query_pairs(2.0 * ra + gap, output_type="ndarray")
@@ -110,7 +114,7 @@ def touching_pairs(pos: np.ndarray, radius: np.ndarray, *, gap: float = 0.0,
         for mb, tb, rb in groups[a + 1:]:
             m = ta.sparse_distance_matrix(tb, ra + rb + gap, output_type="ndarray")
             keep(ma[m["i"]], mb[m["j"]])
-    return _sorted(I, J, Dd)
+    return _sorted(*out)
 
 
 def touching_pairs_between(pos_a: np.ndarray, r_a: np.ndarray, pos_b: np.ndarray,
@@ -139,14 +143,9 @@ def touching_pairs_between(pos_a: np.ndarray, r_a: np.ndarray, pos_b: np.ndarray
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
     ga = radius_index(pos_a, r_a, ratio)
     gb = radius_index(pos_b, r_b, ratio) if index_b is None else index_b
-    I, J, Dd = [], [], []
+    out: tuple = ([], [], [])
     for ma, ta, ra in ga:
         for mb, tb, rb in gb:
             m = ta.sparse_distance_matrix(tb, ra + rb + gap, output_type="ndarray")
-            i, j = ma[m["i"]], mb[m["j"]]
-            d = np.linalg.norm(pos_a[i] - pos_b[j], axis=1)
-            hit = d < r_a[i] + r_b[j] + gap
-            I.append(i[hit])
-            J.append(j[hit])
-            Dd.append(d[hit])
-    return _sorted(I, J, Dd)
+            _keep_touching(out, ma[m["i"]], mb[m["j"]], pos_a, r_a, pos_b, r_b, gap)
+    return _sorted(*out)

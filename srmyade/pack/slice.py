@@ -23,7 +23,7 @@ import numpy as np
 from srmyade.errors import InputError
 from srmyade.pack.resolution import policy_record
 from srmyade.pack.sample_io import load_sample, save_sample
-from srmyade.pack.soil import union_porosity
+from srmyade.pack.soil import ball_porosity, union_porosity
 from srmyade.provenance import provenance, write_json
 
 __all__ = ["slice_sample", "write_slice", "main"]
@@ -169,7 +169,7 @@ def write_slice(sample_dir, out_dir, diameter: float, height: float,
     v_box = np.pi * 0.25 * diameter ** 2 * height
     parent_meta = Path(sample_dir) / "sample.json"
     parent = json.loads(parent_meta.read_text()) if parent_meta.is_file() else {}
-    por = float(1 - np.sum(4 / 3 * np.pi * s["ball_radius"][~void] ** 3) / v_box)
+    por = ball_porosity(s)
     if "block_volume_mm3" in s:
         v_blocks = float(np.sum(s["block_volume_mm3"])) * 1e-9
     else:  # a hand-made sample: the block balls' volume

@@ -10,7 +10,7 @@ from srmyade.pack.pairs import touching_pairs, touching_pairs_between
 from srmyade.pack.template import template_packing
 
 __all__ = ["soil_fill", "overlap_degree", "lens_volume", "porosity_curve", "choose_threshold",
-           "union_porosity"]
+           "union_porosity", "ball_porosity"]
 
 
 def soil_fill(diameter: float, height: float, r_min: float, r_max: float, *, seed=None,
@@ -80,6 +80,15 @@ def lens_volume(r1, r2, d):
     a, b, c = r1[part], r2[part], d[part]
     out[part] = np.pi * (a + b - c) ** 2 * (c ** 2 + 2 * c * (a + b) - 3 * (a - b) ** 2) / (12 * c)
     return out
+
+
+def ball_porosity(arrays: dict, radius: np.ndarray | None = None) -> float:
+    """``1 - sum V_ball / V_box`` of a sample's fractured-set balls (void balls excluded), at
+    ``radius`` (default ``arrays["ball_radius"]``): the paper's porosity."""
+    r = arrays["ball_radius"] if radius is None else radius
+    v_box = np.pi * 0.25 * float(arrays["box_diameter"]) ** 2 * float(arrays["box_height"])
+    keep = ~arrays["ball_in_void"] if "ball_in_void" in arrays else np.ones(len(r), bool)
+    return float(1.0 - np.sum(4.0 / 3.0 * np.pi * r[keep] ** 3) / v_box)
 
 
 def union_porosity(pos, radius, box_volume: float) -> float:

@@ -61,10 +61,9 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
 
 def format_estimate(est: dict) -> str:
     """One line for the terminal."""
-    w = est["wall_time_s"]
-    human = f"{w:.0f} s" if w < 120 else (f"{w / 60:.1f} min" if w < 7200 else f"{w / 3600:.1f} h")
     return (f"estimate: {est['n_balls']} balls, dt {est['timestep_s']:.3g} s, "
-            f"~{est['consolidation_steps']} + {est['shear_steps']} steps, ~{human} on "
+            f"~{est['consolidation_steps']} + {est['shear_steps']} steps, "
+            f"~{_human(est['wall_time_s'], days=False)} on "
             f"{est['threads']} thread(s)")
 
 
@@ -130,12 +129,13 @@ PAPER_SRM_BALLS = 4_672_520
 PAPER_BLOCK_R_MIN = 0.4 * 0.05 * 0.010
 
 
-def _human(seconds: float) -> str:
+def _human(seconds: float, *, days: bool = True) -> str:
+    """s below 2 min, min below 2 h, then h (and days from 48 h unless ``days=False``)."""
     if seconds < 120:
         return f"{seconds:.0f} s"
     if seconds < 7200:
         return f"{seconds / 60:.1f} min"
-    return f"{seconds / 3600:.1f} h" if seconds < 48 * 3600 else f"{seconds / 86400:.0f} days"
+    return f"{seconds / 3600:.1f} h" if seconds < 48 * 3600 or not days else f"{seconds / 86400:.0f} days"
 
 
 def format_paper_scale(threads: int = 2) -> str:
