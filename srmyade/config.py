@@ -455,6 +455,15 @@ class CalibrateSoilConfig:
     quick_normal_stresses_kpa: list[float] = f([100.0, 300.0, 500.0], doc="--quick: normal stresses")
     quick_max_evaluations: int = f(8, lo=1, doc="--quick: parameter sets evaluated at most")
     workers: int = f(2, lo=1, doc="DSTs run at once (each yade -j1); 2 on this 2-core machine")
+    verify_box_diameter_mm: float | None = f(333.2, lo=0, lo_open=True,
+                                             doc="after the tuning, run the best set on this wider "
+                                                 "box (same seeds and stresses; >= 1.5x the "
+                                                 "calibration box) and record it as "
+                                                 "`verification`; null: no verification")
+    verify_seeds: list[int] | None = f(None, doc="seeds of the verification box (null: the "
+                                       "calibration's seeds; --quick: its one seed)")
+    quick_verify_box_diameter_mm: float | None = f(None, lo=0, lo_open=True,
+                                                   doc="--quick: verification box (null: none)")
 
 
 @dataclass
@@ -958,10 +967,14 @@ def materials_profile_label(mats: MaterialsConfig) -> str:
 
 
 def _verification_note(path: Path) -> str:
-    """`` [verification: friction outside tolerance]`` when the calibration file's
+    """`` [verification on a D mm box: friction outside tolerance]`` when the calibration file's
     ``verification.within_tolerance`` has a False entry (its set missed the target on the
-    verification box); empty otherwise."""
-    ver = (_read_yaml(path) or {}).get("verification") or {}
+    verification box), `` [not verified on a wider box]`` for a soil calibration without a
+    ``verification`` record; empty otherwise (verified, or a block calibration)."""
+    doc = _read_yaml(path) or {}
+    ver = doc.get("verification") or {}
+    if not ver and (doc.get("calibration") or {}).get("test") == "soil_dst":
+        return " [not verified on a wider box]"
     missed = [k for k, ok in (ver.get("within_tolerance") or {}).items() if not ok]
     if not missed:
         return ""

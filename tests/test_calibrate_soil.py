@@ -154,19 +154,25 @@ def test_resume_skips_finished_evaluations(tmp_path):
     assert third.calls == []
 
 
-def test_unreachable_target_cli_message(tmp_path, monkeypatch, capsys):
+def _cli(tmp_path, max_evaluations: int, *args: str) -> int:
+    """``srmyade calibrate soil --config CFG ARGS`` on the 60 mm quick box, soil r 2.4-2.5 mm,
+    (friction, rolling) tuned: its exit code."""
     from srmyade.calibrate.soil_commands import register_soil
 
-    monkeypatch.setattr(cal, "run_soil_dst", FakeDST(lambda x: (5 + 10 * x[1], 18 + 20 * x[0])))
     cfg_file = tmp_path / "cfg.yaml"
     cfg_file.write_text(yaml.safe_dump({"soil": {"radius_mm": [2.4, 2.5]},
                                         "calibrate_soil": {"quick_box_diameter_mm": 60.0,
                                                            "second_parameter": "rolling",
-                                                           "quick_max_evaluations": 8}}))
+                                                           "quick_max_evaluations": max_evaluations}}))
     p = argparse.ArgumentParser()
     register_soil(p.add_subparsers())
-    a = p.parse_args(["soil", "--config", str(cfg_file), "--out", str(tmp_path / "o"), "--quick"])
-    assert a.func(a) == 1
+    a = p.parse_args(["soil", "--config", str(cfg_file), *args])
+    return a.func(a)
+
+
+def test_unreachable_target_cli_message(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cal, "run_soil_dst", FakeDST(lambda x: (5 + 10 * x[1], 18 + 20 * x[0])))
+    assert _cli(tmp_path, 8, "--out", str(tmp_path / "o"), "--quick") == 1
     err = capsys.readouterr().err
     assert "target is out of reach" in err and "tried friction [" in err and "rolling [" in err
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -355,3 +361,94 @@ def test_a_named_soil_calibration_must_match_the_soil_radius(tmp_path):
     with pytest.raises(ConfigError, match=r"r 2.40-2.50 mm, soil.radius_mm is \[4.8, 5.0\].*"
                                           r"calibrate soil"):
         load_config("paper", overrides={"materials": {"calibration_soil": str(f)}})
+
+
+class BoxDST(FakeDST):
+    """:class:`FakeDST` whose strength falls with the box: phi - 2 deg and c + 1 kPa on boxes
+    wider than 80 mm (the synthetic analogue of the 22.5 -> 34 diameter change)."""
+
+    def __call__(self, sample_dir, run_dir, cfg, sigma):
+        self.calls.append((cfg.materials.soil.friction, cfg.materials.soil.rolling, sigma,
+                           cfg.box.diameter_mm))
+        c, phi = self.fun((cfg.materials.soil.friction, cfg.materials.soil.rolling))
+        if cfg.box.diameter_mm > 80.0:
+            c, phi = c + 1.0, phi - 2.0
+        return {"status": "ok", "peak_shear_stress_kpa": c + sigma * math.tan(math.radians(phi)),
+                "shear_disp_at_peak_mm": 5.0 + sigma / 100, "peak_at_end": False}
+
+
+def test_verification_on_a_wider_box_is_recorded_and_labels_the_runs(tmp_path):
+    from srmyade.config import materials_profile_label
+
+    fake = BoxDST()
+    cfg = _cfg(quick_verify_box_diameter_mm=90.0)
+    s = calibrate_soil(cfg, tmp_path, quick=True, runner=fake)
+    assert s["converged"]
+    ver = s["verification"]
+    # the verification is the best set's DSTs on the 90 mm box, same seeds and stresses
+    on_wide = [c for c in fake.calls if c[3] == 90.0]
+    assert len(on_wide) == 3 and {c[2] for c in on_wide} == {100.0, 300.0, 500.0}
+    assert {(c[0], c[1]) for c in on_wide} == {(s["achieved"]["friction"], s["achieved"]["rolling"])}
+    assert ver["box_diameter_mm"] == 90.0 and ver["width_ratio"] == pytest.approx(1.5)
+    assert ver["height_mm"] == pytest.approx(90.0 * 0.714)
+    # exact peaks of a line: the fit returns the synthetic c + 1 kPa and phi - 2 deg
+    assert ver["cohesion_kpa"] == pytest.approx(s["achieved"]["cohesion_kpa"] + 1.0, abs=1e-2)
+    assert ver["friction_deg"] == pytest.approx(s["achieved"]["friction_deg"] - 2.0, abs=1e-2)
+    assert ver["within_tolerance"] == {"cohesion": True, "friction": False} and not s["verified"]
+    doc = yaml.safe_load((tmp_path / "soil_calibration.yaml").read_text())
+    assert doc["verification"]["within_tolerance"] == {"cohesion": True, "friction": False}
+    assert doc["calibration"]["dst_runs"] == 12  # the calibration box's DSTs only
+    assert (tmp_path / "verification.png").stat().st_size > 10_000
+    assert [p.name for p in sorted((tmp_path / "samples").iterdir())] == ["d60mm_s1", "d90mm_s1"]
+    # the miss is in the label of every run that uses the file
+    lab = load_config("paper", overrides={"soil": {"radius_mm": [2.4, 2.5]},
+                                          "materials": {"calibration_soil":
+                                                        str(tmp_path / "soil_calibration.yaml")}})
+    assert "[verification on a 90 mm box: friction outside tolerance]" in \
+        materials_profile_label(lab.materials)
+    # resumed: nothing runs again
+    again = BoxDST()
+    s2 = calibrate_soil(cfg, tmp_path, quick=True, runner=again)
+    assert again.calls == [] and s2["verification"]["friction_deg"] == pytest.approx(ver["friction_deg"])
+
+
+def test_an_unverified_soil_calibration_says_so_and_the_cli_exits_1_on_a_miss(tmp_path, monkeypatch,
+                                                                             capsys):
+    from srmyade.config import materials_profile_label
+    from srmyade.errors import InputError
+
+    calibrate_soil(_cfg(), tmp_path / "a", quick=True, runner=FakeDST())
+    lab = load_config("paper", overrides={"soil": {"radius_mm": [2.4, 2.5]},
+                                          "materials": {"calibration_soil":
+                                                        str(tmp_path / "a" / "soil_calibration.yaml")}})
+    assert "[not verified on a wider box]" in materials_profile_label(lab.materials)
+    # a verification box not wider than the calibration box is refused before any DST
+    with pytest.raises(InputError, match=r"must be wider than the calibration box \(60 mm\).*90.0 mm"):
+        calibrate_soil(_cfg(quick_verify_box_diameter_mm=60.0), tmp_path / "b", quick=True,
+                       runner=FakeDST())
+    assert not (tmp_path / "b" / "evaluations.csv").exists()
+    # a box under 1.5x runs, with a warning
+    msgs: list[str] = []
+    s = calibrate_soil(_cfg(quick_verify_box_diameter_mm=70.0), tmp_path / "c", quick=True,
+                       runner=FakeDST(), log=msgs.append)
+    assert s["verification"]["width_ratio"] == pytest.approx(70 / 60, abs=1e-3)
+    assert any(m.startswith("warning: the verification box (70 mm) is only 1.17x") for m in msgs)
+    assert s["verified"]  # FakeDST's strength does not depend on the box
+    # verify_seeds: the verification's own samples (the calibration keeps its one)
+    cfg2 = _cfg(quick_verify_box_diameter_mm=90.0, seeds=[1, 2], quick_box_diameter_mm=60.0)
+    cfg2.calibrate_soil.verify_seeds = [3]
+    from srmyade.calibrate.soil import calibration_plan
+    from srmyade.calibrate.soil_verify import verification_plan
+    full = calibration_plan(cfg2)
+    assert verification_plan(cfg2, full, 330.0)["seeds"] == [3] and full["seeds"] == [1, 2]
+    assert verification_plan(cfg2, calibration_plan(cfg2, quick=True), 90.0)["seeds"] == [1]
+    # the CLI: a set that misses on the wide box ends with exit code 1 and says what to do
+    monkeypatch.setattr(cal, "run_soil_dst", BoxDST())
+    assert _cli(tmp_path, 5, "--out", str(tmp_path / "d"), "--quick", "--verify-diameter-mm", "90") == 1
+    out = capsys.readouterr()
+    assert "verification on the 90 mm box (1.50x, 3 DSTs)" in out.out
+    assert "friction outside tolerance" in out.out
+    assert "does not verify on the 90 mm box" in out.err
+    # --no-verify drops the preset's verification box
+    assert _cli(tmp_path, 5, "--out", str(tmp_path / "d"), "--quick", "--no-verify") == 0
+    assert "verification" not in capsys.readouterr().out

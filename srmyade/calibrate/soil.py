@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srmyade.calibrate.soil_verify import describe, verification_plan, verification_record, verified
 from srmyade.errors import InputError
 from srmyade.post.mohr_coulomb import fit_mohr_coulomb
 from srmyade.progress import get_logger, progress
@@ -455,7 +456,7 @@ def _ci(fit: dict, lo: str, hi: str):
 
 
 def plot_calibration(path: str | Path, best: dict, *, target: tuple[float, float],
-                     paper_dem: tuple[float, float], dpi: int = 150) -> Path:
+                     paper_dem: tuple[float, float], dpi: int = 150, title: str = "") -> Path:
     """``calibration.png`` like Fig. 15a: τ–δ and δv–δh of the best parameter set (one curve per
     normal stress; the first seed) and its peaks and envelope against the lab line."""
     from srmyade.post.parse import read_run
@@ -503,7 +504,9 @@ def plot_calibration(path: str | Path, best: dict, *, target: tuple[float, float
     ax[2].legend(fontsize=8)
     for a in ax:
         a.grid(alpha=0.3)
-    fig.tight_layout()
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.95) if title else (0, 0, 1, 1))
     return _save(fig, Path(path), dpi)
 
 
@@ -555,8 +558,12 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
     out.mkdir(parents=True, exist_ok=True)
     plan = calibration_plan(cfg, quick=quick)
     log = log or _log.info
+    c = cfg.calibrate_soil
+    vplan = verification_plan(cfg, plan, c.quick_verify_box_diameter_mm if quick
+                              else c.verify_box_diameter_mm, warn=lambda m: log(f"warning: {m}"))
     envelopes: dict[tuple, dict] = {}
-    n_dst = plan["max_evaluations"] * len(plan["normal_stresses_kpa"]) * len(plan["seeds"])
+    per_set = len(plan["normal_stresses_kpa"]) * len(plan["seeds"])
+    n_dst = (plan["max_evaluations"] + (vplan is not None)) * per_set
     with progress(total=n_dst, desc="soil calibration DSTs", unit="DST") as bar:
         def evaluate(x: np.ndarray) -> tuple[float, float]:
             env = evaluate_envelope(cfg, out, plan=plan, runner=runner, bar=bar,
@@ -572,17 +579,37 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                       step=plan["step"], bounds=plan["bounds"],
                       max_evaluations=plan["max_evaluations"], trust_radius=plan["trust_radius"],
                       log=log)
-    best = envelopes[_xkey(result["best"]["x"])]
-    rows = read_evaluations(out / "evaluations.csv")
+        best = envelopes[_xkey(result["best"]["x"])]
+        ver = None
+        if vplan is not None:       # the best set on the wider box, same seeds and stresses
+            log(f"verifying friction {best['friction']:.4f}, rolling {best['rolling']:.4f}, "
+                f"E* {best['young_mpa']:g} MPa on the {vplan['box_diameter_mm']:g} mm box")
+            venv = evaluate_envelope(cfg, out, plan=vplan, runner=runner, bar=bar,
+                                     **_soil_point(cfg, plan, result["best"]["x"]))
+            ver = verification_record(venv, vplan, plan)
+            log(describe(ver))
+    rows = [r for r in read_evaluations(out / "evaluations.csv")
+            if r["box_diameter_mm"] == plan["box_diameter_mm"]]
     import yaml
 
     doc = soil_calibration_yaml(cfg, best, result, plan, len(rows))
+    if ver is not None:
+        doc["verification"] = ver
     (out / "soil_calibration.yaml").write_text(
         "# srmyade calibrate soil: the calibrated soil section of the `calibrated` materials "
         "profile\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
     paper_dem = (cfg.paper.soil_dem_cohesion_kpa, cfg.paper.soil_dem_friction_deg)
     plot_calibration(out / "calibration.png", best, target=plan["target"], paper_dem=paper_dem,
-                     dpi=cfg.post.dpi)
+                     dpi=cfg.post.dpi,
+                     title=f"calibration box {plan['box_diameter_mm']:g} mm "
+                           f"({plan['box_diameters']:.1f} soil-ball diameters)")
+    if ver is not None:
+        plot_calibration(out / "verification.png", venv, target=plan["target"],
+                         paper_dem=paper_dem, dpi=cfg.post.dpi,
+                         title=f"verification box {vplan['box_diameter_mm']:g} mm "
+                               f"({vplan['box_diameters']:.1f} diameters, {ver['width_ratio']:.2f}x "
+                               "the calibration box): "
+                               + describe(ver).split(": ", 1)[1])
     fit = best["fit"]
     summary = provenance(
         cfg, stage="calibrate_soil", quick=plan["quick"],
@@ -612,6 +639,7 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                      for h in result["history"]],
         model_predicted_at_last_step=result["predicted"],
         dst_runs=len(rows), dst_wall_s_total=float(sum(r["wall_s"] for r in rows)),
+        verification=ver, verified=verified(ver),
         wall_time_s=time.time() - t0)
     write_json(out / "summary.json", summary)
     return summary

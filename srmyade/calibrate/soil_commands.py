@@ -25,14 +25,25 @@ def register_soil(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--quick", action="store_true",
                    help="10-diameter box, three stresses, few evaluations (< 10 min on 2 cores)")
+    v = p.add_mutually_exclusive_group()
+    v.add_argument("--verify-diameter-mm", type=float, default=None, metavar="D",
+                   help="then run the best set on a box of diameter D mm (>= 1.5x the "
+                        "calibration box; default calibrate_soil.verify_box_diameter_mm, 333.2 "
+                        "under the paper preset, none with --quick) and record it as "
+                        "`verification` in soil_calibration.yaml")
+    v.add_argument("--no-verify", action="store_true", help="skip the verification box")
     p.set_defaults(func=_soil)
 
 
 def _soil(args: argparse.Namespace) -> int:
     from srmyade.calibrate.soil import calibrate_soil
+    from srmyade.calibrate.soil_verify import describe, verified
     from srmyade.config import load_config
 
     cfg = load_config(args.config)
+    key = "quick_verify_box_diameter_mm" if args.quick else "verify_box_diameter_mm"
+    if args.no_verify or args.verify_diameter_mm is not None:
+        setattr(cfg.calibrate_soil, key, None if args.no_verify else args.verify_diameter_mm)
     s = calibrate_soil(cfg, args.out, quick=args.quick,
                        log=lambda m: print(f"srmyade calibrate soil: {m}", file=sys.stderr,
                                            flush=True))
@@ -54,6 +65,11 @@ def _soil(args: argparse.Namespace) -> int:
         print(f"srmyade calibrate soil: {a['n_peak_at_end']} of the best set's DSTs were still "
               "rising at the end of the shear: their end value is used as the peak",
               file=sys.stderr)
+    ver = s.get("verification")
+    if ver is not None:
+        print(f"srmyade calibrate soil: {describe(ver)} (target {t['cohesion_kpa']:g} +- "
+              f"{t['cohesion_tol_kpa']:g} kPa, {t['friction_deg']:g} +- {t['friction_tol_deg']:g} "
+              f"deg); {args.out}/verification.png")
     if s["reason"] == "unreachable":
         r = s["range_tried"]
         key = "young_range_mpa" if second == "young_mpa" else "rolling_range"
@@ -63,5 +79,12 @@ def _soil(args: argparse.Namespace) -> int:
               f"[{r['friction'][0]:g}, {r['friction'][1]:g}], {second} [{r[second][0]:g}, "
               f"{r[second][1]:g}]: widen calibrate_soil.friction_range / {key} or "
               "revisit the target", file=sys.stderr)
+        return 1
+    if ver is not None and not verified(ver):
+        print(f"srmyade calibrate soil: error: the calibrated set does not verify on the "
+              f"{ver['box_diameter_mm']:g} mm box (recorded in soil_calibration.yaml's "
+              "verification, and in the label of every run that uses it): calibrate on a wider "
+              "box (calibrate_soil.box_diameter_mm), or aim the target at the wide box",
+              file=sys.stderr)
         return 1
     return 0

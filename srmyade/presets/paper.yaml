@@ -210,6 +210,9 @@ calibrate_soil:             # srmyade calibrate soil (Section 4.3.1, Fig. 15a; d
   quick_normal_stresses_kpa: [100.0, 300.0, 500.0]
   quick_max_evaluations: 8
   workers: 2                    # DSTs at once (each yade -j1): one per core
+  verify_box_diameter_mm: 333.2 # then the best set on 34 diameters (1.51x): the `verification` record
+  verify_seeds: null            # null: the calibration's seeds
+  quick_verify_box_diameter_mm: null  # --quick: no verification
 
 calibrate_block:            # srmyade calibrate block (Section 4.3.2, Fig. 15b-d; docs/calibration.md)
   size_mm: 64.0             # the paper's crushed block
