@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -756,8 +757,19 @@ def load_preset_dict(name: str) -> dict:
 
 
 def _read_yaml(path: Path) -> dict:
+    """The mapping in a YAML file (a fresh copy; parsed once per file version: the calibration
+    files are read by the overlay, the radius check and the label of every config)."""
     try:
-        data = yaml.safe_load(path.read_text())
+        st = Path(path).stat()
+    except FileNotFoundError:
+        raise ConfigError(f"config file {path} not found") from None
+    return copy.deepcopy(_parse_yaml(str(path), st.st_mtime_ns, st.st_size))
+
+
+@functools.lru_cache(maxsize=64)
+def _parse_yaml(path: str, mtime_ns: int, size: int) -> dict:
+    try:
+        data = yaml.safe_load(Path(path).read_text())
     except FileNotFoundError:
         raise ConfigError(f"config file {path} not found") from None
     except yaml.YAMLError as exc:

@@ -109,3 +109,18 @@ def test_missing_and_invalid_files(tmp_path):
     bad.write_text("box: [1, 2\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load_config(bad)
+
+
+def test_a_yaml_file_is_parsed_once_per_version_and_reread_when_it_changes(tmp_path):
+    from srmyade import config as cfgmod
+
+    f = tmp_path / "c.yaml"
+    f.write_text("dst: {normal_stresses_kpa: [100.0]}\n")
+    a = cfgmod._read_yaml(f)
+    a["dst"]["normal_stresses_kpa"].append(1e9)          # callers get their own copy
+    assert cfgmod._read_yaml(f) == {"dst": {"normal_stresses_kpa": [100.0]}}
+    f.write_text("dst: {normal_stresses_kpa: [100.0, 300.0]}\n")
+    assert load_config(f).dst.normal_stresses_kpa == [100.0, 300.0]
+    f.unlink()
+    with pytest.raises(cfgmod.ConfigError, match="not found"):
+        cfgmod._read_yaml(f)
