@@ -190,7 +190,7 @@ def test_calibrated_profile_reads_the_file(tmp_path):
     assert cfg.materials.block.bond_tensile_mpa == 4.2 and cfg.materials.block.bond_shear_mpa == 4.2
     assert cfg.materials.bond_law.moment_strength is False
     assert cfg.materials.block.young_mpa == 110.0  # what the file does not set stays Table 3's
-    assert cfg.materials.soil.friction == 0.42  # the shipped soil calibration (issue 16)
+    assert cfg.materials.soil.friction == 0.452  # the shipped soil calibration (issue 16)
     label = materials_profile_label(cfg.materials)
     assert label.startswith("calibrated (block: ") and str(p) in label
     assert "soil: srmyade/presets/calibrated_soil.yaml" in label

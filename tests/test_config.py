@@ -48,8 +48,8 @@ def test_paper_values_match_the_text(paper):
             table3.soil.rolling) == (1850, 10, 0.5, 0.05)
     assert (m.block.density_kg_m3, m.block.young_mpa, m.block.friction) == (2500, 110, 0.65)
     assert (table3.block.bond_tensile_mpa, table3.block.bond_shear_mpa) == (1.5, 1.5)
-    # ... and the shipped soil calibration (issue 16: friction 0.42, E* 12.5 MPa, rolling 0)
-    assert (m.soil.density_kg_m3, m.soil.young_mpa, m.soil.friction, m.soil.rolling) == (1850, 12.5, 0.42, 0.0)
+    # ... and the shipped soil calibration (issue 16: friction 0.452, E* 13.3 MPa, rolling 0)
+    assert (m.soil.density_kg_m3, m.soil.young_mpa, m.soil.friction, m.soil.rolling) == (1850, 13.3, 0.452, 0.0)
     # the paper preset's default profile: the shipped block calibration (3.77 MPa bonds)
     assert m.profile == "calibrated" and 3.0 < m.block.bond_tensile_mpa == m.block.bond_shear_mpa < 4.5
     assert (m.soil_block.young_mpa, m.soil_block.friction, m.soil_block.rolling) == (110, 0.65, 0.10)
