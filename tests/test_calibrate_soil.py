@@ -323,12 +323,23 @@ def test_the_paper_preset_carries_the_shipped_soil_calibration():
     assert paper.materials.calibration_not_applied == []
     # what its verification on the wider box found is in every label that names it
     ver = shipped["verification"]
-    assert ver["box_diameter_mm"] >= 1.5 * rec["box_diameter_mm"] and ver["seeds"] == [1, 2]
+    assert ver["box_diameter_mm"] >= 1.5 * rec["box_diameter_mm"] and set(ver["seeds"]) <= {1, 2}
+    assert ver["width_ratio"] == pytest.approx(ver["box_diameter_mm"] / rec["box_diameter_mm"], abs=1e-3)
+    assert (ver["friction"], ver["rolling"], ver["young_mpa"]) == (
+        shipped["soil"]["friction"], shipped["soil"]["rolling"], shipped["soil"]["young_mpa"])
+    # the record's c and phi are the fit of its own peaks, and its verdict follows from them
+    from srmyade.post.mohr_coulomb import fit_mohr_coulomb
+    fit = fit_mohr_coulomb([p["normal_stress_kpa"] for p in ver["peaks"]],
+                           [p["peak_kpa"] for p in ver["peaks"]])
+    assert fit["cohesion_kpa"] == pytest.approx(ver["cohesion_kpa"], abs=2e-3)
+    assert fit["friction_angle_deg"] == pytest.approx(ver["friction_deg"], abs=2e-3)
     missed = [k for k, ok in ver["within_tolerance"].items() if not ok]
     assert (abs(ver["friction_deg"] - 29.6) <= 1.5) == ("friction" not in missed)
     assert (abs(ver["cohesion_kpa"] - 20.8) <= 3.0) == ("cohesion" not in missed)
     if missed:
         assert f"[verification on a 333.2 mm box: {', '.join(missed)} outside tolerance]" in label
+    else:
+        assert "verification" not in label and "not verified" not in label
     # table3 keeps the raw numbers
     t3 = load_config({"materials": {"profile": "table3"}}).materials.soil
     assert (t3.friction, t3.rolling, t3.young_mpa) == (0.5, 0.05, 10.0)

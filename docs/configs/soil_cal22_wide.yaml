@@ -1,3 +1,5 @@
+# SUPERSEDED (2026-12-22): not continued; docs/configs/soil_cal22_both.yaml made the shipped
+# calibration (docs/calibration.md, "Cost, and what is left"). Kept as the record of the attempt.
 # issue 16, next step (docs/calibration.md, "Cost, and what is left"): calibrate on the
 # 22.5-diameter box to the lab target shifted by the measured 22.5 -> 34 d change of the shipped
 # set (c -0.5 kPa, phi -2.0 deg), so that the 34-d box meets the lab: aim at c 21.3 kPa, phi 31.6

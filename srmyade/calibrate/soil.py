@@ -562,8 +562,9 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
     vplan = verification_plan(cfg, plan, c.quick_verify_box_diameter_mm if quick
                               else c.verify_box_diameter_mm, warn=lambda m: log(f"warning: {m}"))
     envelopes: dict[tuple, dict] = {}
-    per_set = len(plan["normal_stresses_kpa"]) * len(plan["seeds"])
-    n_dst = (plan["max_evaluations"] + (vplan is not None)) * per_set
+    n_stress = len(plan["normal_stresses_kpa"])
+    n_dst = n_stress * (plan["max_evaluations"] * len(plan["seeds"])
+                        + (len(vplan["seeds"]) if vplan is not None else 0))
     with progress(total=n_dst, desc="soil calibration DSTs", unit="DST") as bar:
         def evaluate(x: np.ndarray) -> tuple[float, float]:
             env = evaluate_envelope(cfg, out, plan=plan, runner=runner, bar=bar,

@@ -31,5 +31,35 @@ calibration:
   quick: false
   evaluations: 1
   dst_runs: 10
-  created_utc: '2026-12-22T03:40:49+00:00'
+  created_utc: '2026-12-22T04:24:26+00:00'
   srmyade_version: 0.1.0
+verification:
+  box_diameter_mm: 333.2
+  height_mm: 237.905
+  soil_ball_diameters: 34.0
+  width_ratio: 1.511
+  seeds: [1]
+  normal_stresses_kpa: [100.0, 200.0, 300.0, 400.0, 500.0]
+  friction: 0.452
+  rolling: 0.0
+  young_mpa: 13.3
+  cohesion_kpa: 20.402
+  friction_deg: 28.758
+  cohesion_ci_kpa: [8.511, 32.293]
+  friction_ci_deg: [27.155, 30.313]
+  r2: 0.9987
+  n_peak_at_end: 0
+  peaks:
+  - {normal_stress_kpa: 100.0, seed: 1, peak_kpa: 71.707, disp_at_peak_mm: 11.401,
+    peak_at_end: false}
+  - {normal_stress_kpa: 200.0, seed: 1, peak_kpa: 132.803, disp_at_peak_mm: 16.204,
+    peak_at_end: false}
+  - {normal_stress_kpa: 300.0, seed: 1, peak_kpa: 187.335, disp_at_peak_mm: 22.801,
+    peak_at_end: false}
+  - {normal_stress_kpa: 400.0, seed: 1, peak_kpa: 241.699, disp_at_peak_mm: 26.005,
+    peak_at_end: false}
+  - {normal_stress_kpa: 500.0, seed: 1, peak_kpa: 291.655, disp_at_peak_mm: 30.608,
+    peak_at_end: false}
+  within_tolerance: {cohesion: true, friction: true}
+  dst_wall_s: 11542.0
+  date: '2026-12-22'
