@@ -757,21 +757,20 @@ def load_preset_dict(name: str) -> dict:
 
 
 def _read_yaml(path: Path) -> dict:
-    """The mapping in a YAML file (a fresh copy; parsed once per file version: the calibration
-    files are read by the overlay, the radius check and the label of every config)."""
+    """The mapping in a YAML file (a fresh copy; parsed once per distinct content: the
+    calibration files are read by the overlay, the radius check and the label of every config)."""
     try:
-        st = Path(path).stat()
+        text = Path(path).read_text()
     except FileNotFoundError:
         raise ConfigError(f"config file {path} not found") from None
-    return copy.deepcopy(_parse_yaml(str(path), st.st_mtime_ns, st.st_size))
+    return copy.deepcopy(_parse_yaml(text, str(path)))
 
 
 @functools.lru_cache(maxsize=64)
-def _parse_yaml(path: str, mtime_ns: int, size: int) -> dict:
+def _parse_yaml(text: str, path: str) -> dict:
+    """The mapping in ``text`` (keyed by the contents: a rewritten file is parsed again)."""
     try:
-        data = yaml.safe_load(Path(path).read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"config file {path} not found") from None
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
     if data is None:

@@ -172,11 +172,14 @@ def _cli(tmp_path, max_evaluations: int, *args: str) -> int:
 
 def test_unreachable_target_cli_message(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(cal, "run_soil_dst", FakeDST(lambda x: (5 + 10 * x[1], 18 + 20 * x[0])))
-    assert _cli(tmp_path, 8, "--out", str(tmp_path / "o"), "--quick") == 1
+    assert _cli(tmp_path, 8, "--out", str(tmp_path / "o"), "--quick", "--verify-diameter-mm", "90") == 1
     err = capsys.readouterr().err
     assert "target is out of reach" in err and "tried friction [" in err and "rolling [" in err
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["reason"] == "unreachable" and s["range_tried"]["rolling"][1] == pytest.approx(0.3)
+    # a calibration that did not reach its target is not verified (no wide-box DSTs run)
+    assert s["verification"] is None and not (tmp_path / "o" / "verification.png").exists()
+    assert not (tmp_path / "o" / "samples" / "d90mm_s1").exists()
 
 
 def test_calibration_plan_needs_three_stresses():
@@ -461,5 +464,7 @@ def test_an_unverified_soil_calibration_says_so_and_the_cli_exits_1_on_a_miss(tm
     assert "friction outside tolerance" in out.out
     assert "does not verify on the 90 mm box" in out.err
     # --no-verify drops the preset's verification box
+    assert (tmp_path / "d" / "verification.png").is_file()
     assert _cli(tmp_path, 5, "--out", str(tmp_path / "d"), "--quick", "--no-verify") == 0
     assert "verification" not in capsys.readouterr().out
+    assert not (tmp_path / "d" / "verification.png").exists()  # the earlier run's is removed

@@ -111,7 +111,7 @@ def test_missing_and_invalid_files(tmp_path):
         load_config(bad)
 
 
-def test_a_yaml_file_is_parsed_once_per_version_and_reread_when_it_changes(tmp_path):
+def test_a_yaml_file_is_parsed_once_per_content_and_reread_when_it_changes(tmp_path):
     from srmyade import config as cfgmod
 
     f = tmp_path / "c.yaml"
@@ -121,6 +121,8 @@ def test_a_yaml_file_is_parsed_once_per_version_and_reread_when_it_changes(tmp_p
     assert cfgmod._read_yaml(f) == {"dst": {"normal_stresses_kpa": [100.0]}}
     f.write_text("dst: {normal_stresses_kpa: [100.0, 300.0]}\n")
     assert load_config(f).dst.normal_stresses_kpa == [100.0, 300.0]
+    f.write_text("dst: {normal_stresses_kpa: [100.0, 400.0]}\n")   # same size, same instant
+    assert load_config(f).dst.normal_stresses_kpa == [100.0, 400.0]
     f.unlink()
     with pytest.raises(cfgmod.ConfigError, match="not found"):
         cfgmod._read_yaml(f)

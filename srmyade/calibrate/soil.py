@@ -582,7 +582,10 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                       log=log)
         best = envelopes[_xkey(result["best"]["x"])]
         ver = None
-        if vplan is not None:       # the best set on the wider box, same seeds and stresses
+        if vplan is not None and not result["converged"]:
+            log(f"not verified on the {vplan['box_diameter_mm']:g} mm box: the calibration did not "
+                f"reach its target ({result['reason']})")
+        elif vplan is not None:     # the best set on the wider box, same seeds and stresses
             log(f"verifying friction {best['friction']:.4f}, rolling {best['rolling']:.4f}, "
                 f"E* {best['young_mpa']:g} MPa on the {vplan['box_diameter_mm']:g} mm box")
             venv = evaluate_envelope(cfg, out, plan=vplan, runner=runner, bar=bar,
@@ -604,7 +607,9 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                      dpi=cfg.post.dpi,
                      title=f"calibration box {plan['box_diameter_mm']:g} mm "
                            f"({plan['box_diameters']:.1f} soil-ball diameters)")
-    if ver is not None:
+    if ver is None:
+        (out / "verification.png").unlink(missing_ok=True)   # an earlier run's
+    else:
         plot_calibration(out / "verification.png", venv, target=plan["target"],
                          paper_dem=paper_dem, dpi=cfg.post.dpi,
                          title=f"verification box {vplan['box_diameter_mm']:g} mm "

@@ -52,7 +52,8 @@ def verification_plan(cfg, plan: dict, diameter_mm: float | None,
         raise InputError(f"the verification box ({D:g} mm) must be wider than the calibration box "
                          f"({D0:g} mm): set calibrate_soil.verify_box_diameter_mm (or "
                          f"--verify-diameter-mm) to at least {MIN_WIDTH_RATIO:g} x {D0:g} = "
-                         f"{MIN_WIDTH_RATIO * D0:.1f} mm")
+                         f"{MIN_WIDTH_RATIO * D0:.1f} mm, or drop the verification (--no-verify, "
+                         "calibrate_soil.verify_box_diameter_mm: null)")
     if D < MIN_WIDTH_RATIO * D0 * (1 - 1e-9) and warn is not None:
         warn(f"the verification box ({D:g} mm) is only {D / D0:.2f}x the calibration box "
              f"({D0:g} mm): a box at least {MIN_WIDTH_RATIO:g}x wider "
