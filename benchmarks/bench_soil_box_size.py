@@ -24,7 +24,7 @@ import time
 import numpy as np
 from bench_dst_common import table, workdir
 
-from srmyade.calibrate.soil import evaluate_envelope
+from srmyade.calibrate.soil import box_geometry, evaluate_envelope
 from srmyade.config import load_config
 from srmyade.post.mohr_coulomb import fit_mohr_coulomb
 
@@ -68,8 +68,7 @@ def main() -> None:
     for n_d in a.diameters:
         D = round(n_d * d_ball, 1)
         for seed in a.seeds:
-            plan = {"box_diameter_mm": D, "height_mm": round(D * cfg.calibrate_soil.height_over_diameter, 3),
-                    "normal_stresses_kpa": stresses, "seeds": [seed],
+            plan = {**box_geometry(cfg, D), "normal_stresses_kpa": stresses, "seeds": [seed],
                     "workers": cfg.calibrate_soil.workers}
             if a.cached_only and not _cached(w, soil, D, seed, stresses):
                 print(f"skipped (not cached): {n_d:g} diameters, seed {seed}")

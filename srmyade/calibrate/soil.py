@@ -29,13 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
-from srmyade.calibrate.soil_verify import describe, verification_plan, verification_record, verified
 from srmyade.errors import InputError
 from srmyade.post.mohr_coulomb import fit_mohr_coulomb
 from srmyade.progress import get_logger, progress
 from srmyade.provenance import provenance, software_versions, write_json
 
-__all__ = ["EVAL_COLUMNS", "tune", "calibration_plan", "soil_sample", "evaluate_envelope",
+__all__ = ["EVAL_COLUMNS", "tune", "box_geometry", "calibration_plan", "fit_fields", "soil_sample", "evaluate_envelope",
            "read_evaluations", "run_soil_dst", "calibrate_soil", "plot_calibration",
            "soil_calibration_yaml"]
 
@@ -189,6 +188,16 @@ def tune(evaluate: Callable[[np.ndarray], tuple[float, float]], *, target: tuple
 
 
 # --------------------------------------------------------------------------- plan and samples
+def box_geometry(cfg, diameter_mm: float) -> dict:
+    """A soil-only box of diameter ``diameter_mm``: ``box_diameter_mm``, ``height_mm``
+    (``calibrate_soil.height_over_diameter``) and ``box_diameters`` (in mean soil-ball
+    diameters)."""
+    D = float(diameter_mm)
+    d_ball = 2.0 * float(np.mean(cfg.soil.radius_mm))
+    return {"box_diameter_mm": D, "height_mm": round(D * cfg.calibrate_soil.height_over_diameter, 3),
+            "box_diameters": D / d_ball}
+
+
 def calibration_plan(cfg, *, quick: bool = False) -> dict:
     """Box, stresses, seeds, ranges and targets of a soil calibration from ``cfg``.
 
@@ -203,7 +212,6 @@ def calibration_plan(cfg, *, quick: bool = False) -> dict:
     """
     c = cfg.calibrate_soil
     D = c.quick_box_diameter_mm if quick else c.box_diameter_mm
-    d_ball = 2.0 * float(np.mean(cfg.soil.radius_mm))
     stresses = list(c.quick_normal_stresses_kpa if quick else cfg.dst.normal_stresses_kpa)
     if len(set(stresses)) < 3:
         raise InputError(f"the soil calibration needs >= 3 different normal stresses for c and phi "
@@ -216,9 +224,7 @@ def calibration_plan(cfg, *, quick: bool = False) -> dict:
     start = (min(max(s.friction, bounds[0][0]), bounds[0][1]),
              min(max(s.young_mpa if young else s.rolling, bounds[1][0]), bounds[1][1]))
     step = (c.initial_step[0], c.young_step_mpa if young else c.initial_step[1])
-    return {"quick": bool(quick), "box_diameter_mm": float(D),
-            "height_mm": round(float(D) * c.height_over_diameter, 3),
-            "box_diameters": float(D) / d_ball,
+    return {"quick": bool(quick), **box_geometry(cfg, D),
             "normal_stresses_kpa": [float(v) for v in stresses],
             "seeds": [int(v) for v in (c.seeds[:1] if quick else c.seeds)],
             "max_evaluations": int(c.quick_max_evaluations if quick else c.max_evaluations),
@@ -432,12 +438,7 @@ def soil_calibration_yaml(cfg, best: dict, result: dict, plan: dict, n_dst: int)
             "test": "soil_dst", "tuned": list(plan["parameters"]),
             "target": {"cohesion_kpa": tgt[0], "friction_deg": tgt[1],
                        "cohesion_tol_kpa": tol[0], "friction_tol_deg": tol[1]},
-            "achieved": {"cohesion_kpa": round(fit["cohesion_kpa"], 3),
-                         "friction_deg": round(fit["friction_angle_deg"], 3),
-                         "cohesion_ci_kpa": _ci(fit, "cohesion_ci_low_kpa", "cohesion_ci_high_kpa"),
-                         "friction_ci_deg": _ci(fit, "friction_angle_ci_low_deg",
-                                                "friction_angle_ci_high_deg"),
-                         "r2": round(fit["r2"], 4), "n_peak_at_end": best["n_peak_at_end"],
+            "achieved": {**fit_fields(fit, best["n_peak_at_end"]),
                          "converged": bool(result["converged"]), "reason": result["reason"]},
             "box_diameter_mm": plan["box_diameter_mm"], "height_mm": plan["height_mm"],
             "normal_stresses_kpa": plan["normal_stresses_kpa"], "seeds": plan["seeds"],
@@ -453,6 +454,17 @@ def soil_calibration_yaml(cfg, best: dict, result: dict, plan: dict, n_dst: int)
 
 def _ci(fit: dict, lo: str, hi: str):
     return None if fit[lo] is None else [round(fit[lo], 3), round(fit[hi], 3)]
+
+
+def fit_fields(fit: dict, n_peak_at_end: int) -> dict:
+    """A Mohr-Coulomb ``fit`` as a calibration file records it: ``cohesion_kpa``,
+    ``friction_deg``, their 95 % intervals (``cohesion_ci_kpa``, ``friction_ci_deg``), ``r2``
+    and ``n_peak_at_end``, rounded."""
+    return {"cohesion_kpa": round(float(fit["cohesion_kpa"]), 3),
+            "friction_deg": round(float(fit["friction_angle_deg"]), 3),
+            "cohesion_ci_kpa": _ci(fit, "cohesion_ci_low_kpa", "cohesion_ci_high_kpa"),
+            "friction_ci_deg": _ci(fit, "friction_angle_ci_low_deg", "friction_angle_ci_high_deg"),
+            "r2": round(float(fit["r2"]), 4), "n_peak_at_end": int(n_peak_at_end)}
 
 
 def plot_calibration(path: str | Path, best: dict, *, target: tuple[float, float],
@@ -556,6 +568,8 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
     t0 = time.time()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    from srmyade.calibrate.soil_verify import verdict, verification_plan, verification_record, verified
+
     plan = calibration_plan(cfg, quick=quick)
     log = log or _log.info
     c = cfg.calibrate_soil
@@ -591,7 +605,7 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
             venv = evaluate_envelope(cfg, out, plan=vplan, runner=runner, bar=bar,
                                      **_soil_point(cfg, plan, result["best"]["x"]))
             ver = verification_record(venv, vplan, plan)
-            log(describe(ver))
+            log(f"verification on the {vplan['box_diameter_mm']:g} mm box: {verdict(ver)}")
     rows = [r for r in read_evaluations(out / "evaluations.csv")
             if r["box_diameter_mm"] == plan["box_diameter_mm"]]
     import yaml
@@ -614,8 +628,7 @@ def calibrate_soil(cfg, out_dir: str | Path, *, quick: bool = False, runner: Run
                          paper_dem=paper_dem, dpi=cfg.post.dpi,
                          title=f"verification box {vplan['box_diameter_mm']:g} mm "
                                f"({vplan['box_diameters']:.1f} diameters, {ver['width_ratio']:.2f}x "
-                               "the calibration box): "
-                               + describe(ver).split(": ", 1)[1])
+                               f"the calibration box): {verdict(ver)}")
     fit = best["fit"]
     summary = provenance(
         cfg, stage="calibrate_soil", quick=plan["quick"],

@@ -41,9 +41,9 @@ def _soil(args: argparse.Namespace) -> int:
     from srmyade.config import load_config
 
     cfg = load_config(args.config)
-    key = "quick_verify_box_diameter_mm" if args.quick else "verify_box_diameter_mm"
+    verify_key = "quick_verify_box_diameter_mm" if args.quick else "verify_box_diameter_mm"
     if args.no_verify or args.verify_diameter_mm is not None:
-        setattr(cfg.calibrate_soil, key, None if args.no_verify else args.verify_diameter_mm)
+        setattr(cfg.calibrate_soil, verify_key, None if args.no_verify else args.verify_diameter_mm)
     s = calibrate_soil(cfg, args.out, quick=args.quick,
                        log=lambda m: print(f"srmyade calibrate soil: {m}", file=sys.stderr,
                                            flush=True))

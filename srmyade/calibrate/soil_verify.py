@@ -14,11 +14,11 @@ from __future__ import annotations
 import datetime as _dt
 from collections.abc import Callable
 
-import numpy as np
-
+from srmyade.calibrate.soil import box_geometry, fit_fields
 from srmyade.errors import InputError
 
-__all__ = ["MIN_WIDTH_RATIO", "verification_plan", "verification_record", "describe", "verified"]
+__all__ = ["MIN_WIDTH_RATIO", "verification_plan", "verification_record", "verdict", "describe",
+           "verified"]
 
 MIN_WIDTH_RATIO = 1.5  # the issue's "a box at least 1.5x wider" than the calibration box
 
@@ -58,12 +58,9 @@ def verification_plan(cfg, plan: dict, diameter_mm: float | None,
         warn(f"the verification box ({D:g} mm) is only {D / D0:.2f}x the calibration box "
              f"({D0:g} mm): a box at least {MIN_WIDTH_RATIO:g}x wider "
              f"({MIN_WIDTH_RATIO * D0:.1f} mm) is what shows the calibration holds beyond its box")
-    d_ball = 2.0 * float(np.mean(cfg.soil.radius_mm))
     seeds = cfg.calibrate_soil.verify_seeds
     seeds = plan["seeds"] if plan["quick"] or not seeds else [int(v) for v in seeds]
-    return {**plan, "box_diameter_mm": D, "seeds": seeds,
-            "height_mm": round(D * cfg.calibrate_soil.height_over_diameter, 3),
-            "box_diameters": D / d_ball}
+    return {**plan, **box_geometry(cfg, D), "seeds": seeds}
 
 
 def verification_record(env: dict, vplan: dict, plan: dict) -> dict:
@@ -82,20 +79,13 @@ def verification_record(env: dict, vplan: dict, plan: dict) -> dict:
     fit = env["fit"]
     (c_t, p_t), (c_tol, p_tol) = plan["target"], plan["tol"]
     c, phi = float(fit["cohesion_kpa"]), float(fit["friction_angle_deg"])
-
-    def ci(lo: str, hi: str):
-        return None if fit[lo] is None else [round(fit[lo], 3), round(fit[hi], 3)]
-
     return {
         "box_diameter_mm": vplan["box_diameter_mm"], "height_mm": vplan["height_mm"],
         "soil_ball_diameters": round(vplan["box_diameters"], 2),
         "width_ratio": round(vplan["box_diameter_mm"] / plan["box_diameter_mm"], 3),
         "seeds": list(vplan["seeds"]), "normal_stresses_kpa": list(vplan["normal_stresses_kpa"]),
         "friction": env["friction"], "rolling": env["rolling"], "young_mpa": env["young_mpa"],
-        "cohesion_kpa": round(c, 3), "friction_deg": round(phi, 3),
-        "cohesion_ci_kpa": ci("cohesion_ci_low_kpa", "cohesion_ci_high_kpa"),
-        "friction_ci_deg": ci("friction_angle_ci_low_deg", "friction_angle_ci_high_deg"),
-        "r2": round(float(fit["r2"]), 4), "n_peak_at_end": int(env["n_peak_at_end"]),
+        **fit_fields(fit, env["n_peak_at_end"]),
         "peaks": [{"normal_stress_kpa": r["normal_stress_kpa"], "seed": r["seed"],
                    "peak_kpa": round(r["peak_kpa"], 3),
                    "disp_at_peak_mm": round(r["disp_at_peak_mm"], 3),
@@ -107,13 +97,17 @@ def verification_record(env: dict, vplan: dict, plan: dict) -> dict:
     }
 
 
-def describe(ver: dict) -> str:
-    """One line: the verification box, c and phi, and what is outside the tolerance."""
+def verdict(ver: dict) -> str:
+    """c and phi of a verification and what is outside the tolerance."""
     missed = [k for k, ok in ver["within_tolerance"].items() if not ok]
-    return (f"verification on the {ver['box_diameter_mm']:g} mm box "
-            f"({ver['width_ratio']:.2f}x, {len(ver['peaks'])} DSTs): c = {ver['cohesion_kpa']:.1f} "
-            f"kPa, phi = {ver['friction_deg']:.2f} deg: "
+    return (f"c = {ver['cohesion_kpa']:.1f} kPa, phi = {ver['friction_deg']:.2f} deg: "
             + ("within tolerance" if not missed else f"{' and '.join(missed)} outside tolerance"))
+
+
+def describe(ver: dict) -> str:
+    """One line: the verification box, its size against the calibration box, and the verdict."""
+    return (f"verification on the {ver['box_diameter_mm']:g} mm box "
+            f"({ver['width_ratio']:.2f}x, {len(ver['peaks'])} DSTs): {verdict(ver)}")
 
 
 def verified(ver: dict | None) -> bool:
