@@ -18,32 +18,11 @@ Run::
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
-from bench_dst_common import table
-
-from srmyade.config import load_config
-from srmyade.pipeline import run_dst_batch, run_key
-from srmyade.run.export import export_dst
-
-
-def metrics(run_dir: Path) -> dict:
-    """Peak, displacement at peak, dilation, cracks, steps and wall time of a finished run."""
-    s = json.loads((run_dir / "summary.json").read_text())
-    ts = pd.read_csv(run_dir / "timeseries.csv") if (run_dir / "timeseries.csv").is_file() else None
-    if s["status"] != "ok" or ts is None or ts.empty:
-        return {"status": s["status"], "steps": s["steps"], "wall_s": s["wall_time_s"],
-                "dt_s": s["timestep_s"], "peak_kpa": float("nan")}
-    dv = ts["vertical_disp_mm"].to_numpy()
-    return {"peak_kpa": s["peak_shear_stress_kpa"], "disp_peak_mm": s["shear_disp_at_peak_mm"],
-            "peak_at_end": s.get("peak_at_end"), "contraction_mm": float(max(0.0, dv[0] - dv.min())),
-            "dv_end_mm": float(dv[-1]), "cracks": s["cracks_tensile"] + s["cracks_shear"],
-            "steps": s["steps"], "dt_s": s["timestep_s"], "wall_s": s["wall_time_s"],
-            "status": s["status"]}
+from bench_dst_common import metrics, sweep, table
 
 
 def main() -> None:
@@ -57,34 +36,15 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path(tempfile.gettempdir()) / "srmyade_bench" / "density")
     ap.add_argument("--reference-runs", type=Path, default=None)
     args = ap.parse_args()
-    todo, where = [], {}
-    for f in args.factors:
-        for v in args.variants:
-            for s in args.stresses:
-                ref = args.reference_runs / run_key(v, s) if args.reference_runs else None
-                if f == 1.0 and ref is not None and (ref / "summary.json").is_file():
-                    where[(f, v, s)] = ref
-                    continue
-                cfg = load_config(args.config, overrides={"dst": {"density_scaling": f > 1.0,
-                                                                  "density_scaling_factor": max(f, 1.0),
-                                                                  "threads": 1}})
-                d = args.out / f"f{f:g}" / run_key(v, s)
-                if not (d / "summary.json").is_file():
-                    export_dst(args.sample, d, variant=v, normal_stress_kpa=s, cfg=cfg, threads=1)
-                    todo.append(d)
-                where[(f, v, s)] = d
-    if todo:
-        bad = {k: r for k, r in run_dst_batch(todo, jobs=args.jobs, threads=1).items()
-               if r.get("status") != "ok"}
-        for k, r in bad.items():
-            print(f"{k}: {r.get('status')} {r.get('error', '')[:200]}")
+    settings = {f: {"density_scaling": f > 1.0, "density_scaling_factor": max(f, 1.0)}
+                for f in args.factors}
+    where = sweep(args.sample, args.config, settings, args.variants, args.stresses, args.out,
+                  jobs=args.jobs, reference=(1.0, args.reference_runs) if args.reference_runs else None)
     rows = []
     for (f, v, s), d in sorted(where.items()):
-        if not (d / "summary.json").is_file():
-            continue
         m = dict(metrics(d), factor=f, variant=v, stress_kpa=s)
         ref = where.get((1.0, v, s))
-        if ref is not None and (ref / "summary.json").is_file() and m["status"] == "ok":
+        if ref is not None and m["status"] == "ok":
             r = metrics(ref)
             m["peak_err_pct"] = 100 * (m["peak_kpa"] / r["peak_kpa"] - 1)
             m["dv_end_diff_mm"] = m["dv_end_mm"] - r["dv_end_mm"]

@@ -10,15 +10,16 @@ oversubscribed machine this includes waiting for a descheduled rank), peak and c
 
 The projection for the paper sample is a model, printed with its inputs: slabs along x, a
 worker's compute time = its n/N balls x the serial cost per ball-step measured here, plus a fixed
-mpy cost per step (``--sync-s``) and the exchange of the balls within two diameters of its two
-slab faces (``--exchange-s`` per ball). The communication share measured here on 2 shared cores
+mpy cost per step (``--sync-s``) and the exchange of the balls within one soil-ball diameter
+either side of its two slab faces, at the built paper sample's mean ball density (4.67 M balls:
+``srmyade.run.projection.mpi_step_time``; ``--exchange-s`` per ball). Until 2026-12-22 the faces
+held only soil-sized balls (5300), which left out the block balls, 40x denser there. The communication share measured here on 2 shared cores
 is mostly waiting for descheduled ranks, so it is not used for the projection.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -27,15 +28,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_dst_mpi import _cfg, make_sample  # the test's scene and configuration (one source)
 
 from srmyade.run import run_dst
+from srmyade.run.estimate import PAPER_SRM_BALLS
+from srmyade.run.projection import face_layer_balls, mpi_step_time
 
-PAPER = {"balls": 5500000, "diameter_m": 0.56, "height_m": 0.4, "ball_d_m": 0.0098}
-
-
-def face_balls(box: dict, packing: float = 0.6) -> int:
-    """Balls within one diameter either side of a slab face through the box axis."""
-    area = box["diameter_m"] * box["height_m"]
-    v_ball = math.pi * box["ball_d_m"] ** 3 / 6
-    return int(packing * area * 2 * box["ball_d_m"] / v_ball)
+# the paper sample as built (docs/benchmarks.md): its balls set the slab faces' ball density
+PAPER_BALLS = PAPER_SRM_BALLS
 
 
 def main() -> int:
@@ -65,17 +62,18 @@ def main() -> int:
                      "cracks": s["cracks_tensile"] + s["cracks_shear"],
                      "balls_per_rank": m.get("balls_per_rank"), "n_balls": s["n_balls"]})
         print(json.dumps(rows[-1]), flush=True)
-    # projection for the paper sample (model): per step = compute / N + fixed sync + exchange
+    # projection for the paper sample (model, srmyade.run.projection.mpi_step_time): per step =
+    # compute / N + fixed sync + the exchange of both faces' boundary layers
     serial = next((r for r in rows if r["workers"] == 0), None)
     if serial:
         cost = serial["yade_wall_s"] / (serial["n_balls"] * serial["steps"])  # s per ball-step
-        face = face_balls(PAPER)
+        face = face_layer_balls(PAPER_BALLS)
         print("projection (model, not measured): %.3g s per ball-step (serial here), %d balls per slab "
               "face, sync %.3g s/step, exchange %.3g s per face-ball-step" % (cost, face, a.sync_s, a.exchange_s))
         for n in (1, 4, 8, 16, 32, 64, 128):
-            t = PAPER["balls"] * cost / n + a.sync_s + a.exchange_s * 2 * face * (1 if n > 1 else 0)
+            t = mpi_step_time(PAPER_BALLS, cost, n, sync_s=a.sync_s, exchange_s=a.exchange_s)
             print(json.dumps({"paper_workers": n, "s_per_step": round(t, 4),
-                              "speedup": round(PAPER["balls"] * cost / t, 1)}))
+                              "speedup": round(PAPER_BALLS * cost / t, 1)}))
     return 0
 
 

@@ -27,6 +27,7 @@ from srmyade.config import Config, config_hash
 from srmyade.errors import SrmyadeError
 from srmyade.progress import get_logger, progress_disabled
 from srmyade.provenance import provenance, write_json
+from srmyade.run.estimate import format_estimate, read_estimate
 
 __all__ = ["run_pipeline", "STAGES", "run_key", "file_hash", "run_dst_batch", "stage_table"]
 
@@ -345,6 +346,10 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
         echo(f"[runs] {len(todo)} direct shear run(s), {n_jobs} at a time"
              + (f" on {scheduler}" if scheduler else "")
              + (f", each on {cfg.dst.mpi_ranks} MPI worker ranks" if cfg.dst.mpi_ranks else ""))
+        for d in todo:
+            est = read_estimate(d)
+            if est is not None:
+                echo(f"[runs] {d.name} {format_estimate(est)}")
         t0 = time.monotonic()
         results = run_dst_batch(todo, jobs=n_jobs, threads=cfg.dst.threads, scheduler=scheduler,
                                 timeout_s=cfg.dst.timeout_s, mpi=cfg.dst.mpi_ranks)

@@ -89,9 +89,20 @@ def test_compacted_protocol_is_denser_than_relaxed_and_overlap_free(tmp_path):
         build_sample(cfg, gs, tmp_path / "relaxed", seed=2, balance=False)
 
 
-def test_compaction_below_reach_names_the_lowest_porosity_and_advice_builds(tmp_path):
+def test_compaction_below_reach_names_the_lowest_porosity_and_advice_builds(tmp_path,
+                                                                            monkeypatch):
     cfg, gs = _small("compacted", 0.36)
     cfg.sample.compaction_patience = 15  # jammed sooner (the test's cost)
+    import srmyade.pack.build as build_mod
+
+    seen_before_advice = []
+    original_advice = build_mod.advise_compaction
+
+    def advice_spy(*args, **kwargs):  # the lowest porosity must be on disk before this runs
+        seen_before_advice.append(json.loads((tmp_path / "a" / "compaction.json").read_text()))
+        return original_advice(*args, **kwargs)
+
+    monkeypatch.setattr(build_mod, "advise_compaction", advice_spy)
     with pytest.raises(CompactionJammed, match=r"0.360 cannot be reached by compaction") as e:
         build_sample(cfg, gs, tmp_path / "a", seed=2, balance=balance_sample)
     msg = str(e.value)
@@ -100,6 +111,11 @@ def test_compaction_below_reach_names_the_lowest_porosity_and_advice_builds(tmp_
     assert 0.36 < lowest < advice <= lowest + 0.005 * 5 + 1e-9
     rec = json.loads((tmp_path / "a" / "compaction.json").read_text())
     assert rec["porosity_lowest_reached"] == pytest.approx(e.value.lowest)
+    assert rec["advice_status"] == "checked" and rec["porosity_advised"] == pytest.approx(advice)
+    assert [r["advice_status"] for r in seen_before_advice] == ["checking"]
+    assert seen_before_advice[0]["porosity_lowest_reached"] == pytest.approx(e.value.lowest)
+    assert seen_before_advice[0]["porosity_advised"] is None
+    assert [s["stage"] for s in rec["stages"]][-1] == "compaction_advice"
     assert not (tmp_path / "a" / "sample.npz").exists()
     cfg.soil.target_porosity = advice
     build_sample(cfg, gs, tmp_path / "b", seed=2, balance=balance_sample)

@@ -7,6 +7,7 @@ import json
 import pandas as pd
 import pytest
 
+from srmyade import __version__
 from srmyade.config import load_config
 from srmyade.pipeline import run_pipeline
 
@@ -24,6 +25,17 @@ TINY = {
     "dst": {"normal_stresses_kpa": [100.0, 200.0], "variants": ["intact"], "shear_strain": 0.02,
             "record_interval_mm": 0.2, "rotation_snapshots_mm": [], "threads": 1, "jobs": 2},
 }
+
+
+def _installed_yade_version() -> str:
+    """The version ``yade --version`` prints (e.g. 2023.02a), independently of the run scripts."""
+    import re
+    import subprocess
+
+    out = subprocess.run(["yade", "--version"], capture_output=True, text=True, timeout=120)
+    m = re.search(r"(\d{4}\.\d{2}[a-z]?)", out.stdout + out.stderr)
+    assert m, out.stdout + out.stderr
+    return m.group(1)
 
 
 def _stages(out):
@@ -48,6 +60,18 @@ def test_pipeline_end_to_end_and_skipping(tmp_path):
     strength = pd.read_csv(out / "report" / "strength.csv")
     assert list(strength["variant"]) == ["intact"] and int(strength["n_tests"][0]) == 2
     assert (out / "report" / "report.html").stat().st_size > 10_000
+    # the report sets each run's wall time against the estimate made at export
+    page = (out / "report" / "report.html").read_text(encoding="utf-8")
+    assert "wall / estimate" in page
+    for k in runs:
+        summ = json.loads((out / k / "summary.json").read_text())
+        est = json.loads((out / k / "estimate.json").read_text())
+        assert f"<td>{summ['wall_time_s'] / est['wall_time_s']:.2f}</td>" in page
+        # the versions and seed that made the run: YADE's own version string, the config's seed
+        assert summ["yade_version"] == _installed_yade_version()
+        # provenance row: ... created, seed, srmyade, yade, steps ...
+        assert (f"<td>{TINY['seed']}</td><td>{__version__}</td><td>{summ['yade_version']}</td>"
+                f"<td>{summ['steps']}</td>") in page
 
     # same config again: nothing re-done
     run_pipeline(cfg, out, echo=quiet)
@@ -85,3 +109,12 @@ def test_soil_only_pipeline_skips_library_and_generate(tmp_path, monkeypatch):
     meta = json.loads((out / "sample" / "sample.json").read_text())
     assert meta["counts"]["n_block_balls"] == 0 and meta["counts"]["n_soil_balls"] > 0
     assert [d.name for d in ran] == ["soil_100kpa", "soil_200kpa"]
+    # every run's cost estimate is written at export and printed before the batch starts
+    from srmyade.run.estimate import estimate_run
+
+    for d in ran:
+        est = json.loads((d / "estimate.json").read_text())
+        assert est == pytest.approx(estimate_run(d, threads=cfg.dst.threads))
+        assert est["n_balls"] == meta["counts"]["n_soil_balls"]
+        assert any(ln.startswith(f"[runs] {d.name} estimate: {est['n_balls']} balls, dt ")
+                   for ln in lines), lines

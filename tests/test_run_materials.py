@@ -196,3 +196,17 @@ def test_estimate_uses_the_density_scaling_time_step(sample_dir, tmp_path):
         assert est["shear_steps"] == math.ceil(num["shear_displacement"] / (num["shear_velocity"] * est["timestep_s"]))
         steps[on] = est["shear_steps"]
     assert steps[True] == pytest.approx(steps[False] / 2, abs=1)
+
+
+def test_export_writes_the_estimate_and_a_bad_one_reads_as_none(sample_dir, tmp_path):
+    from srmyade.run.estimate import estimate_run, read_estimate
+
+    cfg = load_config("demo")
+    run = export_dst(sample_dir, tmp_path / "r", variant="fractured", normal_stress_kpa=100,
+                     cfg=cfg, threads=1)
+    est = read_estimate(run)
+    assert est == pytest.approx(estimate_run(run, threads=1)) and est["threads"] == 1
+    (run / "estimate.json").write_text("{not json")
+    assert read_estimate(run) is None
+    (run / "estimate.json").unlink()
+    assert read_estimate(run) is None

@@ -706,7 +706,7 @@ def summary(spec, st, status, extra=None):
         return {}
     out = {
         "status": status, "test": "dst", "variant": spec["variant"],
-        "materials_profile": spec["materials_profile"],
+        "materials_profile": spec["materials_profile"], "yade_version": sc.yade_version(),
         "normal_stress_kpa": float(spec["normal_stress_pa"]) / 1e3,
         "peak_shear_stress_kpa": peak["shear_stress_kpa"],
         "shear_disp_at_peak_mm": peak["shear_disp_mm"], "peak_at_end": peak["at_end"],

@@ -140,7 +140,7 @@ def main():
     cr.close()
     c = tracker.state()["counts"] if tracker is not None else [0, 0]
     out = {"status": status, "test": "ucs", "variant": spec["variant"], "block": int(spec["block"]),
-           "materials_profile": spec["materials_profile"],
+           "materials_profile": spec["materials_profile"], "yade_version": sc.yade_version(),
            "n_balls": st["n_balls"], "n_bonds": len(st["pairs"]), "bond_law": law,
            "cracks_by_moment": tracker.n_moment if tracker is not None else 0,
            "contacts_patched": patcher.n_patched if patcher is not None else 0,

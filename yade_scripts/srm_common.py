@@ -521,6 +521,16 @@ def write_json(path, data, replace=True):
     return tmp
 
 
+def yade_version():
+    """The running YADE's version string (``yade.config.version``, e.g. ``2023.02a``), recorded in
+    every summary.json; None if this build does not expose it."""
+    try:
+        import yade.config as ycfg
+    except ImportError:
+        return None
+    return str(getattr(ycfg, "version", None) or getattr(ycfg, "revision", None) or "") or None
+
+
 def progress(fraction, message):
     """One progress line for the runner (:func:`srm_contract.format_progress`)."""
     print(contract.format_progress(fraction, message))

@@ -291,6 +291,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     relax = ch.relax
     info = {
         "soil_protocol": protocol, "soil_start_scale": start_scale,
+        "soil_trapped_removed": int(getattr(ch, "trapped_removed", 0)),
         "vbp_target_pct": cfg.sample.vbp_pct, "vbp_reached_pct": 100 * pl.vbp,
         "vbp_balls_pct": 100 * v_blocks / v_box,
         "blocks_placed": int(len(placed)), "blocks_generated": len(blocks.models),
@@ -559,8 +560,20 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
             try:
                 arrays = _after_compaction(arrays, balanced, bal_summary, cfg, seed)
             except CompactionJammed as e:
+                # the lowest porosity is the expensive result: on disk before the advice check,
+                # which builds the whole compaction again (up to ADVICE_TRIES times)
+                jam_record = dict(porosity_target=cfg.soil.target_porosity,
+                                  porosity_lowest_reached=e.lowest, balance=bal_summary,
+                                  stages=stages)
+                write_json(out / "compaction.json",
+                           provenance(cfg, stage="build", seed=seed, error=str(e),
+                                      porosity_advised=None, advice_status="checking",
+                                      **jam_record))
+                _log.info("compaction jammed: lowest porosity reached %.4f (compaction.json); "
+                          "checking an advised target", e.lowest)
                 e.advice = advise_compaction(blocks, cfg, seed, e.lowest, balance,
                                              out / "balance_advice")
+                t_stage = _stage_done(stages, "compaction_advice", t_stage)
                 e.args = (str(e) + ". " + (
                     f"Set soil.target_porosity >= {e.advice:.3f} (checked: a build at that target "
                     "compacts to full size)" if e.advice is not None else
@@ -568,9 +581,8 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                     ", or raise sample.compaction_stress_kpa, or use smaller soil balls",)
                 write_json(out / "compaction.json",
                            provenance(cfg, stage="build", seed=seed, error=str(e),
-                                      porosity_target=cfg.soil.target_porosity,
-                                      porosity_lowest_reached=e.lowest,
-                                      porosity_advised=e.advice, balance=bal_summary))
+                                      porosity_advised=e.advice, advice_status="checked",
+                                      **jam_record))
                 raise
         else:
             st = _overlaps_of(balanced)

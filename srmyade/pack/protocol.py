@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import RelaxResult, relax_soil
+from srmyade.pack.relax import RelaxResult, relax_soil, soil_overlaps
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
@@ -31,6 +31,7 @@ __all__ = ["ProtocolChoice", "protocol_soil", "START_SCALE_STEP", "START_SCALE_M
 _log = get_logger("pack.protocol")
 START_SCALE_STEP = 0.1   # compacted: shrink the start further by this when it does not relax
 START_SCALE_MIN = 0.45
+TRAPPED_MAX_FRACTION = 0.01  # compacted: at most this fraction of the kept soil removed as trapped
 
 
 @dataclass
@@ -55,6 +56,9 @@ class ProtocolChoice:
         ``compacted``: the geometric relaxation of the shrunk start.
     runs : list of dict
         The relaxations tried (``compacted``), as ``sample.json["relaxation_runs"]``.
+    trapped_removed : int
+        ``compacted``: soil balls removed because they stayed caged against the fixed blocks
+        (at most ``TRAPPED_MAX_FRACTION`` of the kept soil; ``porosity`` counts without them).
     """
     threshold: float
     keep: np.ndarray
@@ -65,6 +69,7 @@ class ProtocolChoice:
     start_scale: float = 1.0
     relax: RelaxResult | None = None
     runs: list = field(default_factory=list)
+    trapped_removed: int = 0
 
 
 def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_owner, *,
@@ -108,17 +113,45 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
         raise ValueError(f"protocol_soil handles paper and compacted, not {protocol!r}")
     runs = []
     scale = float(start_scale)
+    relax_kw = dict(diameter=diameter, height=height, block_owner=block_owner,
+                    block_centres=block_centres, tol=tol, max_iter=max_iter, seed=seed)
+    n_trapped = 0
     while scale >= START_SCALE_MIN - 1e-9:
-        res = relax_soil(pos, scale * r, block_pos, block_r, diameter=diameter, height=height,
-                         block_owner=block_owner, block_centres=block_centres, tol=tol,
-                         max_iter=max_iter, seed=seed,
-                         desc=f"relaxing the shrunk soil ({scale:.2f} of its size)")
+        res = relax_soil(pos, scale * r, block_pos, block_r,
+                         desc=f"relaxing the shrunk soil ({scale:.2f} of its size)", **relax_kw)
         runs.append({"threshold_pct": 100 * thr, "n_soil": int(keep.sum()), "porosity": por,
                      "start_scale": scale, "converged": bool(res.converged),
                      "max_overlap": float(res.max_overlap), "iterations": int(res.iterations),
                      "reason": res.reason})
+        if not res.converged:
+            # a few balls caged against blocks that stay fixed here (most often small blocks
+            # wedged between soil balls) stall the relaxation however far the soil shrinks:
+            # take them out and relax the rest again (the YADE growth fills their room)
+            ov = soil_overlaps(res.pos, scale * r, block_pos, block_r, diameter=diameter,
+                               height=height)
+            trapped = ov > tol
+            if 0 < trapped.sum() <= max(1, TRAPPED_MAX_FRACTION * len(r)):
+                idx = np.flatnonzero(keep)
+                keep = keep.copy()
+                keep[idx[trapped]] = False
+                pos, r = res.pos[~trapped], r[~trapped]
+                n_trapped += int(trapped.sum())
+                v_soil = float(np.sum(4.0 / 3.0 * np.pi * r ** 3))
+                por = 1.0 - (block_volume_balls + v_soil) / box_volume
+                res = relax_soil(pos, scale * r, block_pos, block_r,
+                                 desc=f"relaxing the shrunk soil without {int(trapped.sum())} "
+                                      "trapped balls", **relax_kw)
+                runs.append({"threshold_pct": 100 * thr, "n_soil": int(keep.sum()),
+                             "porosity": por, "start_scale": scale,
+                             "converged": bool(res.converged), "max_overlap": float(res.max_overlap),
+                             "iterations": int(res.iterations), "reason": res.reason,
+                             "trapped_removed": int(trapped.sum())})
+                _log.info("compacted: %d soil balls trapped against fixed blocks removed; "
+                          "porosity (ball volumes) %.4f instead of %.4f", int(trapped.sum()), por,
+                          target_porosity)
         if res.converged:
-            return ProtocolChoice(thr, keep, por, res.pos, scale * r, r.copy(), scale, res, runs)
+            return ProtocolChoice(thr, keep, por, res.pos, scale * r, r.copy(), scale, res, runs,
+                                  trapped_removed=n_trapped)
         _log.info("shrunk soil at %.2f of its size does not relax (%s); shrinking further",
                   scale, res.reason)
         scale = round(scale - START_SCALE_STEP, 6)

@@ -19,7 +19,7 @@ from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
 from srmyade.pack.pairs import radius_index, touching_pairs, touching_pairs_between
 from srmyade.progress import get_logger, progress
 
-__all__ = ["RelaxResult", "relax_soil", "overlap_stats", "PAIR_TYPES"]
+__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "overlap_stats", "PAIR_TYPES"]
 
 _log = get_logger("pack")
 PAIR_TYPES = ("soil_soil", "soil_block", "block_block", "soil_wall", "block_wall")
@@ -296,15 +296,13 @@ def _free_spot(p0, ri, geo, soil_tree, soil_r, self_index, directions, reach, rn
     return pts[int(np.argmax(cs - 1e-3 * dist))]
 
 
-def _escape(x, geo, own, cen, tol, rng) -> bool:
-    """Move every soil ball still overlapping anything by more than ``tol`` (worst first) to the
-    nearest spot clear of the blocks and walls, preferring spots clear of the soil too (in
-    place). Returns whether any ball moved."""
+def _worst_overlaps(x, geo, own):
+    """Each soil ball's largest overlap / smaller radius over its wall, block-ball and soil
+    contacts, and the block of its deepest block contact (-1: none)."""
     r_, xb_, rb_, tb, R, H, bidx = geo
-    n = len(x)
     worst = np.max(np.column_stack([np.hypot(x[:, 0], x[:, 1]) + r_ - R, r_ - x[:, 2],
                                     x[:, 2] + r_ - H]), axis=1) / r_
-    block_of = np.full(n, -1)
+    block_of = np.full(len(x), -1)
     bi, bj = _block_pairs(x, r_, bidx, xb_, rb_, 0.0)
     if len(bi):
         ov = (r_[bi] + rb_[bj] - np.linalg.norm(x[bi] - xb_[bj], axis=1)) / \
@@ -318,6 +316,49 @@ def _escape(x, geo, own, cen, tol, rng) -> bool:
         ov = (r_[i] + r_[j] - np.linalg.norm(x[i] - x[j], axis=1)) / np.minimum(r_[i], r_[j])
         np.maximum.at(worst, i, ov)
         np.maximum.at(worst, j, ov)
+    return worst, block_of
+
+
+def soil_overlaps(soil_pos, soil_r, block_pos, block_r, *, diameter: float,
+                  height: float) -> np.ndarray:
+    """Each soil ball's largest overlap / smaller radius with the walls, the block balls and the
+    other soil balls (the measure :func:`relax_soil` relaxes below ``tol``).
+
+    Parameters
+    ----------
+    soil_pos, soil_r : ndarray (n, 3), (n,)
+        Soil centres and radii (m).
+    block_pos, block_r : ndarray (m, 3), (m,)
+        Block balls (m).
+    diameter, height : float
+        Box (m); floor at ``z = 0``, axis at ``x = y = 0``.
+
+    Returns
+    -------
+    ndarray (n,)
+        Largest overlap ratio of each soil ball (negative: clear of everything by that much,
+        relative to its wall distances).
+    """
+    x = np.asarray(soil_pos, float).reshape(-1, 3)
+    r = np.asarray(soil_r, float)
+    xb = np.asarray(block_pos, float).reshape(-1, 3)
+    rb = np.asarray(block_r, float)
+    if not len(x):
+        return np.zeros(0)
+    s = float(min(r.min(), rb.min() if len(rb) else r.min()))
+    xb_, rb_ = xb / s, rb / s
+    geo = (r / s, xb_, rb_, cKDTree(xb_) if len(xb_) else None, 0.5 * diameter / s, height / s,
+           radius_index(xb_, rb_))
+    return _worst_overlaps(x / s, geo, np.zeros(len(rb), np.int64))[0]
+
+
+def _escape(x, geo, own, cen, tol, rng) -> bool:
+    """Move every soil ball still overlapping anything by more than ``tol`` (worst first) to the
+    nearest spot clear of the blocks and walls, preferring spots clear of the soil too (in
+    place). Returns whether any ball moved."""
+    r_, xb_, rb_, tb, R, H, bidx = geo
+    n = len(x)
+    worst, block_of = _worst_overlaps(x, geo, own)
     stuck = np.flatnonzero(worst > tol)
     if not len(stuck):
         return False

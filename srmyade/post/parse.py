@@ -104,6 +104,9 @@ class RunData:
             for key in ("config_hash", "created_utc", "versions", "seed", "yade_version"):
                 if key in src and key not in prov:
                     prov[key] = src[key]
+        cfg = self.spec.get("provenance", {}).get("config")
+        if "seed" not in prov and isinstance(cfg, dict) and "seed" in cfg:
+            prov["seed"] = cfg["seed"]  # the seed of the config that made the sample and the run
         return prov
 
 

@@ -179,14 +179,33 @@ def _provenance_section(runs, metrics) -> str:
         vers = p.get("versions", {}) if isinstance(p.get("versions"), dict) else {}
         rows.append([_fmt(r.name), _fmt(r.status), _fmt(p.get("config_hash")), _fmt(p.get("created_utc")),
                      _fmt(p.get("seed")), _fmt(vers.get("srmyade")), _fmt(vers.get("yade", p.get("yade_version"))),
-                     _fmt(r.summary.get("steps")), _fmt(r.summary.get("wall_time_s"), 0)])
+                     _fmt(r.summary.get("steps")), _fmt(r.summary.get("wall_time_s"), 0),
+                     *_estimate_cells(r)])
         body = html.escape(json.dumps({"provenance": p, "summary": r.summary}, indent=2, default=str))
         notes = "".join(f"<li>{html.escape(n)}</li>" for n in m["notes"]) or "<li>none</li>"
         log = f"<pre>{html.escape(r.log_tail)}</pre>" if r.log_tail else ""
         details.append(f"<details><summary>{html.escape(r.name)}: notes, versions, summary, log tail"
                        f"</summary><ul>{notes}</ul><pre>{body}</pre>{log}</details>")
     return (_table(["run", "status", "config hash", "created (UTC)", "seed", "srmyade", "yade", "steps",
-                    "wall time (s)"], rows, left=2) + "".join(details))
+                    "wall time (s)", "estimated steps", "estimated (s)", "wall / estimate"], rows,
+                   left=2)
+            + "<p class=meta>Estimated: <code>estimate.json</code>, written when the run was exported "
+              "(balls × steps / the throughput of docs/benchmarks.md, before the run).</p>"
+            + "".join(details))
+
+
+def _estimate_cells(r) -> list[str]:
+    """Estimated steps and wall time of a run (its ``estimate.json``) and the measured wall time
+    over the estimate; dashes for a run exported without one."""
+    from srmyade.run.estimate import read_estimate
+
+    est = read_estimate(r.run_dir)
+    if est is None:
+        return ["–", "–", "–"]
+    steps = int(est.get("consolidation_steps", 0)) + int(est.get("shear_steps", 0))
+    wall = r.summary.get("wall_time_s")
+    ratio = wall / est["wall_time_s"] if wall and est["wall_time_s"] else None
+    return [_fmt(steps), _fmt(est["wall_time_s"], 0), _fmt(ratio, 2) if ratio else "–"]
 
 
 def _sample_state_html(runs) -> str:

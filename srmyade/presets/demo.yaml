@@ -33,8 +33,9 @@ dst:
   # 15 % shear strain (18 mm): at the paper's 10 % (12 mm) 7 of 9 demo curves were still rising
   # at the end (peak_at_end); in this small box the peaks come at 10-13 mm
   shear_strain: 0.15
-  # demo budget: I = 4e-3 instead of 1e-3
-  # (benchmarks/bench_dst_rate.py: peak +3.9 % over I = 5e-4; I = 1e-3: +0.4 %), and YADE's density
+  # demo budget: I = 4e-3 instead of 1e-3 (benchmarks/bench_dst_band_rate.py on this demo's S-RM
+  # sample: peaks +5.7-6.9 % over I = 5e-4, and the shear band's own I reaches 0.02, 5-8x the
+  # nominal one: every demo run warns; docs/benchmarks.md benchmark 8), and YADE's density
   # scaling at twice the unscaled time step (benchmarks/bench_dst_density_scaling.py on the demo
   # sample: peaks within 1.1 % of the unscaled runs, 1.7x fewer steps; 4x breaks bonded blocks)
   inertial_number: 4.0e-3

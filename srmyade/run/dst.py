@@ -7,7 +7,8 @@ from srmyade.config import Config
 from srmyade.errors import InputError
 from srmyade.progress import get_logger
 from srmyade.provenance import write_json
-from srmyade.run.estimate import compare_timing, estimate_run, format_estimate, format_paper_scale, format_timing
+from srmyade.run.estimate import (compare_timing, estimate_run, format_estimate, format_paper_scale,
+                                  format_timing, read_estimate)
 from srmyade.run.export import export_dst, export_ucs, read_spec
 from srmyade.run.mpi import runner_for as _runner
 
@@ -45,7 +46,7 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
                          "(--mpi / dst.mpi_ranks): use --mpi 0")
     run_dir = export_dst(sample_dir, out_dir, variant=variant, normal_stress_kpa=normal_stress_kpa,
                          cfg=cfg, threads=threads)
-    est = estimate_run(run_dir, threads=threads)
+    est = read_estimate(run_dir) or estimate_run(run_dir, threads=threads)
     print(format_estimate(est), flush=True)
     if est["n_balls"] < 50000:
         print(format_paper_scale(threads), flush=True)

@@ -17,7 +17,7 @@ import numpy as np
 
 from srmyade.yade_scripts import srm_contract as contract
 
-__all__ = ["estimate_run", "format_estimate", "paper_scale_estimate", "format_paper_scale",
+__all__ = ["estimate_run", "read_estimate", "format_estimate", "paper_scale_estimate", "format_paper_scale",
            "compare_timing", "format_timing", "THROUGHPUT"]
 
 # particle-steps per second by thread count (measured, YADE 2023.02a, CohFrict + rolling)
@@ -57,6 +57,17 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     wall = n * (shear + cons) / _throughput(threads)
     return {"n_balls": n, "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,
             "wall_time_s": wall, "threads": threads}
+
+
+def read_estimate(run_dir: str | Path) -> dict | None:
+    """The ``estimate.json`` :func:`srmyade.run.export.export_dst` wrote into a run directory
+    (None for a run directory exported before it existed, or an unreadable file)."""
+    p = Path(run_dir) / "estimate.json"
+    try:
+        est = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+    return est if isinstance(est, dict) and "wall_time_s" in est else None
 
 
 def format_estimate(est: dict) -> str:

@@ -270,6 +270,11 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
         spec["warnings"] = warnings
     contract.check_spec(spec)
     write_json(out / "spec.json", spec)
+    # the run's cost before it runs (balls, time step, steps, wall time): printed by `run dst`
+    # and the pipeline, compared with the actual run in the report (issue 18 item 1)
+    from srmyade.run.estimate import estimate_run
+
+    write_json(out / "estimate.json", estimate_run(out, threads=int(threads or dst.threads)))
     return out
 
 

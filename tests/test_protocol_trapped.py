@@ -1,0 +1,93 @@
+"""``compacted``: soil balls caged against the fixed blocks are taken out, counted and the
+porosity recomputed; more than ``TRAPPED_MAX_FRACTION`` of them is not hidden."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import srmyade.pack.protocol as protocol
+from srmyade.errors import InputError
+from srmyade.pack.relax import RelaxResult, soil_overlaps
+
+R_SOIL = 0.005
+BOX_D, BOX_H = 0.2, 0.1
+
+
+def test_soil_overlaps_are_the_deepest_contact_of_each_ball():
+    soil = np.array([[0.0, 0.0, 0.05], [0.012, 0.0, 0.05], [0.05, 0.05, 0.05], [0.0, 0.0, 0.003]])
+    r = np.full(4, R_SOIL)
+    block = np.array([[0.0085, 0.0, 0.05]])  # 1.5 mm from ball 0's surface into it ...
+    rb = np.array([0.002])
+    ov = soil_overlaps(soil, r, block, rb, diameter=BOX_D, height=BOX_H)
+    # ball 0: block ball overlap 5 + 2 - 8.5 = -1.5 mm (clear) ... soil pair 0-1: 10 - 12 = -2 mm
+    # ball 1: block ball at 3.5 mm: overlap 5 + 2 - 3.5 = 3.5 mm over the smaller radius 2 mm
+    assert ov[1] == pytest.approx(3.5 / 2.0)
+    # ball 3 sits 2 mm into the floor: 2 mm over its radius
+    assert ov[3] == pytest.approx(2.0 / 5.0)
+    # ball 2 is clear of everything: its value is its clearance from the nearest wall (< 0)
+    assert ov[2] < 0 and ov[0] < 0
+
+
+def _scene():
+    """216 soil balls on a 12 mm grid (clear of each other, the walls and the one block ball)."""
+    g = np.arange(-30.0, 31.0, 12.0) * 1e-3
+    x, y, z = np.meshgrid(g, g, g + 0.05, indexing="ij")
+    pos = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    return pos, np.full(len(pos), R_SOIL), np.array([[0.0, 0.0, 0.05]]), np.array([0.004])
+
+
+def _fake_relax(results):
+    """relax_soil that returns the prepared results in turn (positions: its input, moved so that
+    ball ``trapped`` overlaps the block ball on the first call)."""
+    calls = []
+
+    def fake(pos, r, block_pos, block_r, **kw):
+        k = len(calls)
+        calls.append(len(pos))
+        x = pos.copy()
+        converged, trapped = results[k]
+        for i in trapped:
+            x[i] = block_pos[0] + np.array([0.0, 0.0, 0.5 * (r[i] + block_r[0])])
+        return RelaxResult(x, 0.0 if converged else 0.5, converged, 10, "converged" if converged
+                           else "stalled")
+    return fake, calls
+
+
+def test_trapped_balls_are_removed_and_the_porosity_follows(monkeypatch):
+    pos, r, bpos, brad = _scene()
+    O = np.linspace(0.0, 0.5, len(r))
+    v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
+    v_blocks = 4.0 / 3.0 * np.pi * brad[0] ** 3
+    target = 1.0 - (v_blocks + 149.5 * 4.0 / 3.0 * np.pi * R_SOIL ** 3) / v_box  # 150 kept
+    fake, calls = _fake_relax([(False, [7]), (True, [])])
+    monkeypatch.setattr(protocol, "relax_soil", fake)
+    ch = protocol.protocol_soil("compacted", O, pos, r, bpos, brad, np.zeros(1, int), block_centres=bpos,
+                                block_volume_balls=v_blocks, box_volume=v_box,
+                                target_porosity=target, diameter=BOX_D, height=BOX_H, tol=0.02,
+                                max_iter=100, start_scale=0.85, seed=1)
+    assert calls == [150, 149]  # relaxed again without the one trapped ball
+    assert ch.trapped_removed == 1 and ch.keep.sum() == 149 and len(ch.pos) == 149
+    kept_before = np.arange(150)  # O increases with the index
+    assert not ch.keep[kept_before[7]] and ch.keep[np.delete(kept_before, 7)].all()
+    v_soil = 149 * 4.0 / 3.0 * np.pi * R_SOIL ** 3
+    assert ch.porosity == pytest.approx(1.0 - (v_blocks + v_soil) / v_box)
+    assert ch.porosity > target
+    assert ch.runs[-1]["trapped_removed"] == 1 and ch.runs[-1]["converged"]
+    assert np.allclose(ch.radius, 0.85 * R_SOIL) and np.allclose(ch.radius_final, R_SOIL)
+
+
+def test_more_trapped_balls_than_the_limit_are_not_removed(monkeypatch):
+    pos, r, bpos, brad = _scene()
+    O = np.linspace(0.0, 0.5, len(r))
+    v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
+    target = 1.0 - 149.5 * 4.0 / 3.0 * np.pi * R_SOIL ** 3 / v_box
+    many = list(range(0, 150, 50))  # 3 of 150 balls: 2 % > TRAPPED_MAX_FRACTION
+    assert len(many) > protocol.TRAPPED_MAX_FRACTION * 150
+    fake, calls = _fake_relax([(False, many)] * 10)
+    monkeypatch.setattr(protocol, "relax_soil", fake)
+    with pytest.raises(InputError, match="does not fit between the blocks"):
+        protocol.protocol_soil("compacted", O, pos, r, bpos, brad, np.zeros(1, int), block_centres=bpos,
+                               block_volume_balls=0.0, box_volume=v_box, target_porosity=target,
+                               diameter=BOX_D, height=BOX_H, tol=0.02, max_iter=100,
+                               start_scale=0.85, seed=1)
+    assert calls == [150] * 5  # every start scale 0.85 ... 0.45 tried with all balls
