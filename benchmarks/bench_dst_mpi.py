@@ -13,8 +13,9 @@ worker's compute time = its n/N balls x the serial cost per ball-step measured h
 mpy cost per step (``--sync-s``) and the exchange of the balls within one soil-ball diameter
 either side of its two slab faces, at the built paper sample's mean ball density (4.67 M balls:
 ``srmyade.run.projection.mpi_step_time``; ``--exchange-s`` per ball). Until 2026-12-22 the faces
-held only soil-sized balls (5300), which left out the block balls, 40x denser there. The communication share measured here on 2 shared cores
-is mostly waiting for descheduled ranks, so it is not used for the projection.
+held only soil-sized balls (5300), which left out the block balls, 40x denser there. The
+communication share measured here on 2 shared cores is mostly waiting for descheduled ranks, so
+it is not used for the projection.
 """
 from __future__ import annotations
 

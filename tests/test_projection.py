@@ -10,8 +10,14 @@ from test_pack_assembly import _sphere_set
 from srmyade.config import load_config
 from srmyade.pack import build_block_models
 from srmyade.run.estimate import paper_scale_estimate
-from srmyade.run.projection import (PAPER_BOX, class_ball_counts, face_layer_balls, mpi_step_time,
-                                    project_dst, subset_generated)
+from srmyade.run.projection import (
+    PAPER_BOX,
+    class_ball_counts,
+    face_layer_balls,
+    mpi_step_time,
+    project_dst,
+    subset_generated,
+)
 
 
 def _two_class_set():

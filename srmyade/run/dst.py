@@ -7,8 +7,14 @@ from srmyade.config import Config
 from srmyade.errors import InputError
 from srmyade.progress import get_logger
 from srmyade.provenance import write_json
-from srmyade.run.estimate import (compare_timing, estimate_run, format_estimate, format_paper_scale,
-                                  format_timing, read_estimate)
+from srmyade.run.estimate import (
+    compare_timing,
+    estimate_run,
+    format_estimate,
+    format_paper_scale,
+    format_timing,
+    read_estimate,
+)
 from srmyade.run.export import export_dst, export_ucs, read_spec
 from srmyade.run.mpi import runner_for as _runner
 
