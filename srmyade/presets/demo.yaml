@@ -34,8 +34,9 @@ dst:
   # at the end (peak_at_end); in this small box the peaks come at 10-13 mm
   shear_strain: 0.15
   # demo budget: I = 4e-3 instead of 1e-3 (benchmarks/bench_dst_band_rate.py on this demo's S-RM
-  # sample: peaks +5.7-6.9 % over I = 5e-4, and the shear band's own I reaches 0.02, 5-8x the
-  # nominal one: every demo run warns; docs/benchmarks.md benchmark 8), and YADE's density
+  # sample: peaks +3.2 % (500 kPa) to +8.5 % (100 kPa) over the rates 2e-3..2e-4, which agree
+  # within +-2 %; the shear band's own I reaches 0.02, 5x the nominal one: every demo run warns;
+  # docs/benchmarks.md benchmark 8), and YADE's density
   # scaling at twice the unscaled time step (benchmarks/bench_dst_density_scaling.py on the demo
   # sample: peaks within 1.1 % of the unscaled runs, 1.7x fewer steps; 4x breaks bonded blocks)
   inertial_number: 4.0e-3
