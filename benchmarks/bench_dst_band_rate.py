@@ -64,8 +64,9 @@ def choose(rows: list[dict], *, peak_tol_pct: float, band_limit: float) -> dict:
     ratios = [r["I_band_max"] / r["I_max"] for r in rows if r.get("I_band_max") and r.get("I_max")]
     ratio = float(np.median(ratios)) if ratios else None
     best = max(ok_peak) if ok_peak else None
+    there = [r["I_band_max"] for r in by_rate.get(best, []) if r.get("I_band_max") is not None]
     return {"fastest_within_tol": best,
-            "band_max_there": (max(r["I_band_max"] for r in by_rate[best]) if best else None),
+            "band_max_there": max(there) if there else None,
             "fastest_band_ok": max(ok_band) if ok_band else None,
             "band_over_nominal": ratio,
             "nominal_for_band_limit": band_limit / ratio if ratio else None}
@@ -87,6 +88,9 @@ def main() -> None:
     own = load_config(args.config).dst.inertial_number
     settings = {i: {"inertial_number": i} for i in args.inertial_numbers}
     ref = (own, args.reference_runs) if args.reference_runs and own in settings else None
+    if args.reference_runs and ref is None:
+        print(f"--reference-runs ignored: the {args.config} config's own I = {own:g} is not among "
+              "the tested inertial numbers")
     where = sweep(args.sample, args.config, settings, args.variants, args.stresses, args.out,
                   jobs=args.jobs, reference=ref)
     slowest = min(args.inertial_numbers)
@@ -94,10 +98,10 @@ def main() -> None:
     for (i, v, s), d in sorted(where.items(), key=lambda kv: (kv[0][1], kv[0][2], -kv[0][0])):
         m = dict(metrics(d), I_nominal=i, variant=v, stress_kpa=s)
         base = where.get((slowest, v, s))
-        if base is not None and m["status"] == "ok":
-            b = metrics(base)
+        b = metrics(base) if base is not None else {}
+        if m["status"] == "ok" and b.get("status") == "ok":
             m["peak_err_pct"] = 100 * (m["peak_kpa"] / b["peak_kpa"] - 1)
-            m["cracks_slowest"] = b["cracks"]
+            m["cracks_slowest"] = b.get("cracks")
             m["step_ratio"] = m["steps"] / b["steps"]
         if m.get("I_band_max") and m.get("I_max"):
             m["band_over_nominal"] = m["I_band_max"] / m["I_max"]

@@ -172,3 +172,24 @@ def test_single_run_without_optional_files(tmp_path):
     assert res["bands"] == [] and "fig18_soil" not in res["figures"]
     assert res["runs"][0]["cracks_total"] == 200  # counts still come from the time series
     assert "band not measured" in (tmp_path / "out" / "report.html").read_text()
+
+
+def test_estimate_cells_set_a_whole_run_against_its_estimate(tmp_path):
+    """wall / estimate for a run that finished in one go; no ratio for a diverged or resumed
+    run (its wall time is a part of the run), dashes without estimate.json."""
+    import json
+    from types import SimpleNamespace
+
+    from srmyade.post.report import _estimate_cells
+
+    (tmp_path / "estimate.json").write_text(json.dumps(
+        {"consolidation_steps": 1000, "shear_steps": 4000, "wall_time_s": 80.0}))
+
+    def run(**summary):
+        return SimpleNamespace(run_dir=tmp_path, summary=summary)
+
+    assert _estimate_cells(run(status="ok", resumed=0, wall_time_s=100.0)) == ["5000", "80", "1.25"]
+    assert _estimate_cells(run(status="diverged", wall_time_s=3.0)) == ["5000", "80", "–"]
+    assert _estimate_cells(run(status="ok", resumed=1, wall_time_s=30.0)) == ["5000", "80", "–"]
+    (tmp_path / "estimate.json").unlink()
+    assert _estimate_cells(run(status="ok", wall_time_s=100.0)) == ["–", "–", "–"]

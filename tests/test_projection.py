@@ -110,3 +110,12 @@ def test_project_dst_density_scaling_divides_the_steps():
     # a coarser smallest ball: dt grows with r_min, the steps fall as 1 / r_min
     p3 = project_dst(1e6, 4e-4, s_per_ball_step=1e-6)
     assert p3["steps"] == pytest.approx(p1["steps"] / 2, rel=1e-4)
+
+
+def test_bad_projection_inputs_are_named():
+    from srmyade.run.projection import project_dst
+
+    with pytest.raises(ValueError, match="density_scaling_factor"):
+        project_dst(1e6, 2e-4, density_scaling_factor=0.0)
+    with pytest.raises(ValueError, match="block_r_min_m"):
+        project_dst(1e6, 0.0)

@@ -26,6 +26,11 @@ def test_soil_overlaps_are_the_deepest_contact_of_each_ball():
     assert ov[3] == pytest.approx(2.0 / 5.0)
     # ball 2 is clear of everything: its value is its clearance from the nearest wall (< 0)
     assert ov[2] < 0 and ov[0] < 0
+    # against the block balls alone: ball 1's 3.5 mm; balls 0 (1.5 mm clear of the block ball),
+    # 2 and 3 touch no block ball: -1 (ball 3's floor overlap does not count)
+    ovb = soil_overlaps(soil, r, block, rb, diameter=BOX_D, height=BOX_H, blocks_only=True)
+    assert ovb[1] == pytest.approx(3.5 / 2.0)
+    assert list(ovb[[0, 2, 3]]) == [-1.0, -1.0, -1.0]
 
 
 def _scene():
@@ -91,3 +96,23 @@ def test_more_trapped_balls_than_the_limit_are_not_removed(monkeypatch):
                                diameter=BOX_D, height=BOX_H, tol=0.02, max_iter=100,
                                start_scale=0.85, seed=1)
     assert calls == [150] * 5  # every start scale 0.85 ... 0.45 tried with all balls
+
+
+def test_the_limit_holds_over_all_start_scales(monkeypatch):
+    """One ball removed at 0.85 (the limit for 150 balls is 1.5); a second one caged at 0.75 is
+    not removed: the start shrinks instead, and the build reports one ball."""
+    pos, r, bpos, brad = _scene()
+    O = np.linspace(0.0, 0.5, len(r))
+    v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
+    target = 1.0 - 149.5 * 4.0 / 3.0 * np.pi * R_SOIL ** 3 / v_box
+    # 0.85: stalls with ball 7 caged, relaxed again without it and stalls (ball 8);
+    # 0.75: stalls with ball 8 caged (not removed); 0.65: converges
+    fake, calls = _fake_relax([(False, [7]), (False, [8]), (False, [8]), (True, [])])
+    monkeypatch.setattr(protocol, "relax_soil", fake)
+    ch = protocol.protocol_soil("compacted", O, pos, r, bpos, brad, np.zeros(1, int), block_centres=bpos,
+                                block_volume_balls=0.0, box_volume=v_box, target_porosity=target,
+                                diameter=BOX_D, height=BOX_H, tol=0.02, max_iter=100,
+                                start_scale=0.85, seed=1)
+    assert calls == [150, 149, 149, 149]
+    assert ch.trapped_removed == 1 and ch.keep.sum() == 149
+    assert ch.start_scale == pytest.approx(0.65)

@@ -206,7 +206,35 @@ def test_export_writes_the_estimate_and_a_bad_one_reads_as_none(sample_dir, tmp_
                      cfg=cfg, threads=1)
     est = read_estimate(run)
     assert est == pytest.approx(estimate_run(run, threads=1)) and est["threads"] == 1
+    # balls x steps at the one-thread throughput of docs/benchmarks.md (5.4e5 particle-steps/s)
+    spec = json.loads((run / "spec.json").read_text())
+    assert est["n_balls"] == spec["sample_stats"]["n_balls"]
+    assert est["wall_time_s"] == pytest.approx(
+        est["n_balls"] * (est["consolidation_steps"] + est["shear_steps"]) / 5.4e5, rel=1e-6)
     (run / "estimate.json").write_text("{not json")
     assert read_estimate(run) is None
     (run / "estimate.json").unlink()
     assert read_estimate(run) is None
+
+
+def test_the_run_records_the_samples_own_seed(sample_dir, tmp_path):
+    """`srmyade build --seed N` overrides the config's seed: the export copies sample.json's
+    seed into the spec and the report's provenance reads it from there; a sample without a
+    sample.json falls back to the config's seed."""
+    import pandas as pd
+
+    from srmyade.post.parse import RunData
+
+    def provenance(run):
+        spec = json.loads((run / "spec.json").read_text())
+        return RunData(run, run.name, "intact", 100.0, "ok", True, pd.DataFrame(), pd.DataFrame(),
+                       spec=spec).provenance
+
+    cfg = load_config("demo")  # seed 7
+    bare = export_dst(sample_dir, tmp_path / "bare", variant="intact", normal_stress_kpa=100, cfg=cfg)
+    assert json.loads((bare / "spec.json").read_text())["sample_stats"]["sample_seed"] is None
+    assert provenance(bare)["seed"] == cfg.seed == 7
+    (sample_dir / "sample.json").write_text(json.dumps({"seed": 42}))
+    run = export_dst(sample_dir, tmp_path / "r", variant="intact", normal_stress_kpa=100, cfg=cfg)
+    assert json.loads((run / "spec.json").read_text())["sample_stats"]["sample_seed"] == 42
+    assert provenance(run)["seed"] == 42

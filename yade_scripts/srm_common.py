@@ -521,9 +521,9 @@ def write_json(path, data, replace=True):
     return tmp
 
 
-def yade_version():
+def yade_version() -> str | None:
     """The running YADE's version string (``yade.config.version``, e.g. ``2023.02a``), recorded in
-    every summary.json; None if this build does not expose it."""
+    the DST and UCS ``summary.json``; None if this build does not expose it."""
     try:
         import yade.config as ycfg
     except ImportError:

@@ -58,7 +58,8 @@ class ProtocolChoice:
         The relaxations tried (``compacted``), as ``sample.json["relaxation_runs"]``.
     trapped_removed : int
         ``compacted``: soil balls removed because they stayed caged against the fixed blocks
-        (at most ``TRAPPED_MAX_FRACTION`` of the kept soil; ``porosity`` counts without them).
+        (over all start scales at most ``TRAPPED_MAX_FRACTION`` of the kept soil, or one ball;
+        ``porosity`` counts without them, so it ends above the target by their volume).
     """
     threshold: float
     keep: np.ndarray
@@ -116,6 +117,7 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
     relax_kw = dict(diameter=diameter, height=height, block_owner=block_owner,
                     block_centres=block_centres, tol=tol, max_iter=max_iter, seed=seed)
     n_trapped = 0
+    max_trapped = max(1.0, TRAPPED_MAX_FRACTION * len(r))  # over the whole start, not per scale
     while scale >= START_SCALE_MIN - 1e-9:
         res = relax_soil(pos, scale * r, block_pos, block_r,
                          desc=f"relaxing the shrunk soil ({scale:.2f} of its size)", **relax_kw)
@@ -126,11 +128,12 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
         if not res.converged:
             # a few balls caged against blocks that stay fixed here (most often small blocks
             # wedged between soil balls) stall the relaxation however far the soil shrinks:
-            # take them out and relax the rest again (the YADE growth fills their room)
+            # take them out and relax the rest again; nothing takes their room, so the porosity
+            # ends above the target by their volume (reported)
             ov = soil_overlaps(res.pos, scale * r, block_pos, block_r, diameter=diameter,
-                               height=height)
+                               height=height, blocks_only=True)
             trapped = ov > tol
-            if 0 < trapped.sum() <= max(1, TRAPPED_MAX_FRACTION * len(r)):
+            if 0 < trapped.sum() and n_trapped + trapped.sum() <= max_trapped:
                 idx = np.flatnonzero(keep)
                 keep = keep.copy()
                 keep[idx[trapped]] = False
@@ -146,9 +149,10 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
                              "converged": bool(res.converged), "max_overlap": float(res.max_overlap),
                              "iterations": int(res.iterations), "reason": res.reason,
                              "trapped_removed": int(trapped.sum())})
-                _log.info("compacted: %d soil balls trapped against fixed blocks removed; "
-                          "porosity (ball volumes) %.4f instead of %.4f", int(trapped.sum()), por,
-                          target_porosity)
+                _log.warning("compacted: %d soil balls trapped against fixed blocks removed "
+                             "(%d in all, limit %d); porosity (ball volumes) %.4f instead of the "
+                             "target %.4f", int(trapped.sum()), n_trapped, int(max_trapped), por,
+                             target_porosity)
         if res.converged:
             return ProtocolChoice(thr, keep, por, res.pos, scale * r, r.copy(), scale, res, runs,
                                   trapped_removed=n_trapped)

@@ -296,6 +296,13 @@ def _free_spot(p0, ri, geo, soil_tree, soil_r, self_index, directions, reach, rn
     return pts[int(np.argmax(cs - 1e-3 * dist))]
 
 
+def _block_overlaps(x, r, bidx, xb, rb):
+    """Touching soil-block pairs and their overlap / the smaller radius."""
+    bi, bj = _block_pairs(x, r, bidx, xb, rb, 0.0)
+    ov = (r[bi] + rb[bj] - np.linalg.norm(x[bi] - xb[bj], axis=1)) / np.minimum(r[bi], rb[bj])
+    return bi, bj, ov
+
+
 def _worst_overlaps(x, geo, own):
     """Each soil ball's largest overlap / smaller radius over its wall, block-ball and soil
     contacts, and the block of its deepest block contact (-1: none)."""
@@ -303,10 +310,8 @@ def _worst_overlaps(x, geo, own):
     worst = np.max(np.column_stack([np.hypot(x[:, 0], x[:, 1]) + r_ - R, r_ - x[:, 2],
                                     x[:, 2] + r_ - H]), axis=1) / r_
     block_of = np.full(len(x), -1)
-    bi, bj = _block_pairs(x, r_, bidx, xb_, rb_, 0.0)
+    bi, bj, ov = _block_overlaps(x, r_, bidx, xb_, rb_)
     if len(bi):
-        ov = (r_[bi] + rb_[bj] - np.linalg.norm(x[bi] - xb_[bj], axis=1)) / \
-            np.minimum(r_[bi], rb_[bj])
         o = np.argsort(ov)  # the last write per ball is its deepest block contact
         block_of[bi[o]] = own[bj[o]]
         np.maximum.at(worst, bi, ov)
@@ -320,9 +325,10 @@ def _worst_overlaps(x, geo, own):
 
 
 def soil_overlaps(soil_pos, soil_r, block_pos, block_r, *, diameter: float,
-                  height: float) -> np.ndarray:
+                  height: float, blocks_only: bool = False) -> np.ndarray:
     """Each soil ball's largest overlap / smaller radius with the walls, the block balls and the
-    other soil balls (the measure :func:`relax_soil` relaxes below ``tol``).
+    other soil balls (the measure :func:`relax_soil` relaxes below ``tol``), or with the block
+    balls alone.
 
     Parameters
     ----------
@@ -332,12 +338,15 @@ def soil_overlaps(soil_pos, soil_r, block_pos, block_r, *, diameter: float,
         Block balls (m).
     diameter, height : float
         Box (m); floor at ``z = 0``, axis at ``x = y = 0``.
+    blocks_only : bool
+        Only the contacts with block balls (what cages a ball against the fixed blocks).
 
     Returns
     -------
     ndarray (n,)
         Largest overlap ratio of each soil ball (negative: clear of everything by that much,
-        relative to its wall distances).
+        relative to its wall distances); with ``blocks_only``, -1 for a ball that touches no
+        block ball.
     """
     x = np.asarray(soil_pos, float).reshape(-1, 3)
     r = np.asarray(soil_r, float)
@@ -346,10 +355,15 @@ def soil_overlaps(soil_pos, soil_r, block_pos, block_r, *, diameter: float,
     if not len(x):
         return np.zeros(0)
     s = float(min(r.min(), rb.min() if len(rb) else r.min()))
-    xb_, rb_ = xb / s, rb / s
-    geo = (r / s, xb_, rb_, cKDTree(xb_) if len(xb_) else None, 0.5 * diameter / s, height / s,
-           radius_index(xb_, rb_))
-    return _worst_overlaps(x / s, geo, np.zeros(len(rb), np.int64))[0]
+    xs, rs, xb_, rb_ = x / s, r / s, xb / s, rb / s
+    bidx = radius_index(xb_, rb_)
+    if blocks_only:
+        worst = np.full(len(x), -1.0)
+        bi, _, ov = _block_overlaps(xs, rs, bidx, xb_, rb_)
+        np.maximum.at(worst, bi, ov)
+        return worst
+    geo = (rs, xb_, rb_, cKDTree(xb_) if len(xb_) else None, 0.5 * diameter / s, height / s, bidx)
+    return _worst_overlaps(xs, geo, np.zeros(len(rb), np.int64))[0]
 
 
 def _escape(x, geo, own, cen, tol, rng) -> bool:

@@ -104,9 +104,15 @@ class RunData:
             for key in ("config_hash", "created_utc", "versions", "seed", "yade_version"):
                 if key in src and key not in prov:
                     prov[key] = src[key]
-        cfg = self.spec.get("provenance", {}).get("config")
-        if "seed" not in prov and isinstance(cfg, dict) and "seed" in cfg:
-            prov["seed"] = cfg["seed"]  # the seed of the config that made the sample and the run
+        if "seed" not in prov:
+            # the sample's own seed (sample.json, copied at export: `build --seed` may override
+            # the config's), else the seed of the config the run was exported with
+            stats = self.spec.get("sample_stats")
+            cfg = self.spec.get("provenance", {}).get("config")
+            if isinstance(stats, dict) and stats.get("sample_seed") is not None:
+                prov["seed"] = stats["sample_seed"]
+            elif isinstance(cfg, dict) and cfg.get("seed") is not None:
+                prov["seed"] = cfg["seed"]
         return prov
 
 

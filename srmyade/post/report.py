@@ -196,7 +196,8 @@ def _provenance_section(runs, metrics) -> str:
 
 def _estimate_cells(r) -> list[str]:
     """Estimated steps and wall time of a run (its ``estimate.json``) and the measured wall time
-    over the estimate; dashes for a run exported without one."""
+    over the estimate; dashes for a run exported without one, and no ratio for a run that did
+    not finish in one go (diverged, stopped, timed, resumed: its wall time is a part of the run)."""
     from srmyade.run.estimate import read_estimate
 
     est = read_estimate(r.run_dir)
@@ -204,7 +205,8 @@ def _estimate_cells(r) -> list[str]:
         return ["–", "–", "–"]
     steps = int(est.get("consolidation_steps", 0)) + int(est.get("shear_steps", 0))
     wall = r.summary.get("wall_time_s")
-    ratio = wall / est["wall_time_s"] if wall and est["wall_time_s"] else None
+    whole = r.summary.get("status") == "ok" and not r.summary.get("resumed")
+    ratio = wall / est["wall_time_s"] if whole and wall and est["wall_time_s"] else None
     return [_fmt(steps), _fmt(est["wall_time_s"], 0), _fmt(ratio, 2) if ratio else "–"]
 
 

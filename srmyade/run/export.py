@@ -212,6 +212,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     meta = _sample_meta(sample)
     st["sample_state"] = sample_state(meta)
     st["resolution_policy"] = resolution_policy(meta, cfg)
+    st["sample_seed"] = meta.get("seed") if meta else None  # `build --seed` may differ from cfg.seed
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
     mats = yade_materials(cfg.materials)

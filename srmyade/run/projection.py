@@ -37,7 +37,7 @@ PAPER_SOIL_BALLS = 73_432
 S_PER_BALL_STEP_J2 = 1.10e-6
 
 
-def subset_generated(gs, idx):
+def subset_generated(gs, idx: np.ndarray):
     """The generated set restricted to blocks ``idx`` (their fractures kept, re-indexed).
 
     Parameters
@@ -53,6 +53,8 @@ def subset_generated(gs, idx):
     from dataclasses import replace
 
     idx = np.asarray(idx, dtype=int)
+    if idx.size and (idx.min() < 0 or idx.max() >= gs.n_blocks or np.unique(idx).size != idx.size):
+        raise ValueError(f"subset_generated: block indices must be distinct and in 0..{gs.n_blocks - 1}")
     new_of = -np.ones(gs.n_blocks, dtype=int)
     new_of[idx] = np.arange(idx.size)
     keep = np.flatnonzero(new_of[np.asarray(gs.frac_block, dtype=int)] >= 0)
@@ -96,6 +98,9 @@ def class_ball_counts(gs, bb_cfg, *, per_class: int = 30, seed: int = 0, jobs: i
     from srmyade.pack import build_block_models
     from srmyade.pack.resolution import block_rmax_over_D
 
+    if per_class < 1:
+        raise ValueError(f"class_ball_counts: per_class = {per_class}; fill at least one block "
+                         "per class (e.g. --per-class 24)")
     rng = np.random.default_rng(seed)
     D = np.asarray(gs.block_D_mm, float)
     res = np.asarray(block_rmax_over_D(D, bb_cfg), float)
@@ -200,6 +205,9 @@ def project_dst(n_balls: float, block_r_min_m: float, *, density_scaling_factor:
         ``n_balls, timestep_s, steps, shear_velocity_m_s, s_per_step, wall_time_s`` and the
         inputs.
     """
+    if not density_scaling_factor > 0 or not block_r_min_m > 0 or not n_balls > 0:
+        raise ValueError(f"project_dst: n_balls ({n_balls}), block_r_min_m ({block_r_min_m}) and "
+                         f"density_scaling_factor ({density_scaling_factor}) must be > 0")
     base = paper_scale_estimate(n_balls=int(n_balls), block_r_min=block_r_min_m,
                                 inertial_number=inertial_number)
     steps = base["steps"] / density_scaling_factor
