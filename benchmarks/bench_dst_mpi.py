@@ -29,11 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_dst_mpi import _cfg, make_sample  # the test's scene and configuration (one source)
 
 from srmyade.run import run_dst
-from srmyade.run.estimate import PAPER_SRM_BALLS
+from srmyade.run.estimate import PAPER_SRM_BALLS  # the built paper sample: its slab faces' density
 from srmyade.run.projection import face_layer_balls, mpi_step_time
-
-# the paper sample as built (docs/benchmarks.md): its balls set the slab faces' ball density
-PAPER_BALLS = PAPER_SRM_BALLS
 
 
 def main() -> int:
@@ -68,13 +65,13 @@ def main() -> int:
     serial = next((r for r in rows if r["workers"] == 0), None)
     if serial:
         cost = serial["yade_wall_s"] / (serial["n_balls"] * serial["steps"])  # s per ball-step
-        face = face_layer_balls(PAPER_BALLS)
+        face = face_layer_balls(PAPER_SRM_BALLS)
         print("projection (model, not measured): %.3g s per ball-step (serial here), %d balls per slab "
               "face, sync %.3g s/step, exchange %.3g s per face-ball-step" % (cost, face, a.sync_s, a.exchange_s))
         for n in (1, 4, 8, 16, 32, 64, 128):
-            t = mpi_step_time(PAPER_BALLS, cost, n, sync_s=a.sync_s, exchange_s=a.exchange_s)
+            t = mpi_step_time(PAPER_SRM_BALLS, cost, n, sync_s=a.sync_s, exchange_s=a.exchange_s)
             print(json.dumps({"paper_workers": n, "s_per_step": round(t, 4),
-                              "speedup": round(PAPER_BALLS * cost / t, 1)}))
+                              "speedup": round(PAPER_SRM_BALLS * cost / t, 1)}))
     return 0
 
 

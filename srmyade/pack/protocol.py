@@ -118,13 +118,17 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
                     block_centres=block_centres, tol=tol, max_iter=max_iter, seed=seed)
     n_trapped = 0
     max_trapped = max(1.0, TRAPPED_MAX_FRACTION * len(r))  # over the whole start, not per scale
-    while scale >= START_SCALE_MIN - 1e-9:
-        res = relax_soil(pos, scale * r, block_pos, block_r,
-                         desc=f"relaxing the shrunk soil ({scale:.2f} of its size)", **relax_kw)
+
+    def record(res: RelaxResult, **extra) -> None:
         runs.append({"threshold_pct": 100 * thr, "n_soil": int(keep.sum()), "porosity": por,
                      "start_scale": scale, "converged": bool(res.converged),
                      "max_overlap": float(res.max_overlap), "iterations": int(res.iterations),
-                     "reason": res.reason})
+                     "reason": res.reason, **extra})
+
+    while scale >= START_SCALE_MIN - 1e-9:
+        res = relax_soil(pos, scale * r, block_pos, block_r,
+                         desc=f"relaxing the shrunk soil ({scale:.2f} of its size)", **relax_kw)
+        record(res)
         if not res.converged:
             # a few balls caged against blocks that stay fixed here (most often small blocks
             # wedged between soil balls) stall the relaxation however far the soil shrinks:
@@ -144,11 +148,7 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
                 res = relax_soil(pos, scale * r, block_pos, block_r,
                                  desc=f"relaxing the shrunk soil without {int(trapped.sum())} "
                                       "trapped balls", **relax_kw)
-                runs.append({"threshold_pct": 100 * thr, "n_soil": int(keep.sum()),
-                             "porosity": por, "start_scale": scale,
-                             "converged": bool(res.converged), "max_overlap": float(res.max_overlap),
-                             "iterations": int(res.iterations), "reason": res.reason,
-                             "trapped_removed": int(trapped.sum())})
+                record(res, trapped_removed=int(trapped.sum()))
                 _log.warning("compacted: %d soil balls trapped against fixed blocks removed "
                              "(%d in all, limit %d); porosity (ball volumes) %.4f instead of the "
                              "target %.4f", int(trapped.sum()), n_trapped, int(max_trapped), por,
