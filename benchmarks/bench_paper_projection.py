@@ -13,6 +13,10 @@ Run::
 
     python benchmarks/bench_paper_projection.py --generated DIR [--per-class 30] [--jobs 2]
         [--inertial-numbers 1e-3 4e-3] [--factors 1 2] [--workers 16 64 128 256]
+        [--soil-protocols compacted loose] [--normal-stress-kpa 100]
+
+``--soil-protocols`` sets the consolidation time (``compacted``: the paper preset's protocol,
+measured on the 280 x 200 mm compacted sample; ``loose``: the 0.6 s/m of a loose or unknown one).
 
 ``--generated`` is a ``srmyade generate`` output of a config with the paper's gradation
 (e.g. ``docs/configs/box280_paper.yaml``: the same classes and size law in 1/8 of the volume).
@@ -20,6 +24,7 @@ Run::
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
 
 import numpy as np
@@ -55,7 +60,11 @@ def main() -> None:
     ap.add_argument("--inertial-numbers", type=float, nargs="+", default=[1e-3, 4e-3])
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0, 2.0])
     ap.add_argument("--workers", type=int, nargs="+", default=[16, 64, 128, 256])
+    ap.add_argument("--soil-protocols", nargs="+", choices=["compacted", "loose"], default=["compacted"])
+    ap.add_argument("--normal-stress-kpa", type=float, default=100.0)
     a = ap.parse_args()
+    if not a.normal_stress_kpa > 0:
+        ap.error(f"--normal-stress-kpa must be > 0, got {a.normal_stress_kpa}")
     gs = load_generated(a.generated)
     paper = load_config("paper")
     counts = [int(g.count) for g in paper.generation.gradation]
@@ -88,24 +97,25 @@ def main() -> None:
         print(f"{name}: {total:.4g} balls (blocks {balls:.4g} +- {np.sqrt(var):.2g}, soil "
               f"{PAPER_SOIL_BALLS}), {bonds:.3g} bonds, r_min {1e3 * r_min:.2f} mm "
               f"(fill of the subsets {fill_s:.0f} s)", flush=True)
-        for f in a.factors:
-            for i in a.inertial_numbers:
-                p = project_dst(total, r_min, density_scaling_factor=f, inertial_number=i)
-                row = {"policy": name, "balls_M": total / 1e6, "r_min_mm": 1e3 * r_min,
-                       "density_scaling": f, "I_nominal": i, "dt_s": p["timestep_s"],
-                       "steps": p["steps"], "2 cores": _human(p["wall_time_s"])}
-                for w in a.workers:
-                    q = project_dst(total, r_min, density_scaling_factor=f, inertial_number=i,
-                                    s_per_ball_step=PER_RANK_S, workers=w)
-                    row[f"{w} ranks"] = _human(q["wall_time_s"])
-                proj_rows.append(row)
+        for prot, f, i in itertools.product(a.soil_protocols, a.factors, a.inertial_numbers):
+            kw = dict(density_scaling_factor=f, inertial_number=i, normal_stress_kpa=a.normal_stress_kpa,
+                      soil_protocol=None if prot == "loose" else prot)
+            p = project_dst(total, r_min, **kw)
+            row = {"policy": name, "sample": prot, "consolidation_s_per_m": p["consolidation_s_per_m"],
+                   "balls_M": total / 1e6, "r_min_mm": 1e3 * r_min, "density_scaling": f, "I_nominal": i,
+                   "dt_s": p["timestep_s"], "steps": p["steps"], "2 cores": _human(p["wall_time_s"])}
+            for w in a.workers:
+                q = project_dst(total, r_min, s_per_ball_step=PER_RANK_S, workers=w, **kw)
+                row[f"{w} ranks"] = _human(q["wall_time_s"])
+            proj_rows.append(row)
     print("\nballs per class (fractured variant; Table 2 counts x the sampled mean)")
     print(table(policy_rows, ["policy", "class_mm", "r_max/D", "blocks (Table 2)", "sampled",
                               "balls/block", "se", "balls", "bonds", "r_min_mm"]))
     print(f"\nprojection: 2 cores at {1e6 * S_PER_BALL_STEP_J2:.2f} us per ball-step (-j2, measured); "
           f"MPI ranks at {1e6 * PER_RANK_S:.2f} us per ball-step each (one core), 1.5 ms sync + 1 us "
-          "per exchanged ball per step")
-    print(table(proj_rows, ["policy", "balls_M", "r_min_mm", "density_scaling", "I_nominal", "dt_s",
+          f"per exchanged ball per step; consolidation at {a.normal_stress_kpa:g} kPa")
+    print(table(proj_rows, ["policy", "sample", "consolidation_s_per_m", "balls_M", "r_min_mm",
+                            "density_scaling", "I_nominal", "dt_s",
                             "steps", "2 cores"] + [f"{w} ranks" for w in a.workers]))
 
 

@@ -9,7 +9,7 @@ from test_pack_assembly import _sphere_set
 
 from srmyade.config import load_config
 from srmyade.pack import build_block_models
-from srmyade.run.estimate import paper_scale_estimate
+from srmyade.run.estimate import consolidation_time_per_height, paper_scale_estimate
 from srmyade.run.projection import (
     PAPER_BOX,
     class_ball_counts,
@@ -100,7 +100,9 @@ def test_mpi_step_model():
 
 
 def test_project_dst_density_scaling_divides_the_steps():
-    base = paper_scale_estimate(n_balls=1_000_000, block_r_min=2e-4, inertial_number=1e-3)
+    # the projection's default sample is the paper preset's: compacted, consolidated to 100 kPa
+    base = paper_scale_estimate(n_balls=1_000_000, block_r_min=2e-4, inertial_number=1e-3,
+                                consolidation_s_per_m=consolidation_time_per_height("compacted", 100.0))
     p1 = project_dst(1e6, 2e-4, s_per_ball_step=1e-6)
     p2 = project_dst(1e6, 2e-4, s_per_ball_step=1e-6, density_scaling_factor=2.0)
     assert p1["steps"] == base["steps"] and p1["timestep_s"] == pytest.approx(base["timestep_s"])
@@ -110,6 +112,28 @@ def test_project_dst_density_scaling_divides_the_steps():
     # a coarser smallest ball: dt grows with r_min, the steps fall as 1 / r_min
     p3 = project_dst(1e6, 4e-4, s_per_ball_step=1e-6)
     assert p3["steps"] == pytest.approx(p1["steps"] / 2, rel=1e-4)
+
+
+def test_consolidation_counts_the_simulated_time_of_the_samples_protocol():
+    """steps = shear / (v dt) + (s per m) x 0.4 m / dt: a compacted sample's consolidation is the
+    measured one (linear in the stress between 100 and 500 kPa), a loose one's 0.6 s/m."""
+    loose = consolidation_time_per_height(None, 100.0)
+    assert loose == 0.6 and consolidation_time_per_height("relaxed", 500.0) == 0.6
+    assert consolidation_time_per_height("paper", 300.0) == 0.6
+    lo, hi = consolidation_time_per_height("compacted", 100.0), consolidation_time_per_height("compacted", 500.0)
+    assert 0 < lo < hi < loose
+    assert consolidation_time_per_height("compacted", 300.0) == pytest.approx((lo + hi) / 2)
+    assert consolidation_time_per_height("compacted", 20.0) == lo  # constant outside the measured range
+    assert consolidation_time_per_height("compacted", 900.0) == hi
+    a = paper_scale_estimate(n_balls=10 ** 6, block_r_min=2e-4, consolidation_s_per_m=0.6)
+    b = paper_scale_estimate(n_balls=10 ** 6, block_r_min=2e-4, consolidation_s_per_m=0.1)
+    assert a["steps"] - b["steps"] == pytest.approx(0.5 * 0.4 / a["timestep_s"], abs=1)
+    p_c = project_dst(1e6, 2e-4, normal_stress_kpa=500.0)
+    p_l = project_dst(1e6, 2e-4, normal_stress_kpa=500.0, soil_protocol=None)
+    assert p_l["steps"] - p_c["steps"] == pytest.approx((loose - hi) * 0.4 / p_c["timestep_s"], abs=1)
+    assert p_c["consolidation_s_per_m"] == hi and p_l["consolidation_s_per_m"] == loose
+    with pytest.raises(ValueError, match="consolidation_s_per_m"):
+        paper_scale_estimate(consolidation_s_per_m=0.0)
 
 
 def test_bad_projection_inputs_are_named():

@@ -198,6 +198,27 @@ def test_estimate_uses_the_density_scaling_time_step(sample_dir, tmp_path):
     assert steps[True] == pytest.approx(steps[False] / 2, abs=1)
 
 
+def test_estimate_consolidation_follows_the_samples_protocol(sample_dir, tmp_path):
+    """A compacted sample's run is estimated with the compacted consolidation time (measured),
+    any other with 0.6 s of simulated time per m of sample height."""
+    from srmyade.run.estimate import consolidation_time_per_height, estimate_run
+
+    run = export_dst(sample_dir, tmp_path / "c", variant="fractured", normal_stress_kpa=500,
+                     cfg=load_config("demo"))
+    spec = json.loads((run / "spec.json").read_text())
+    height = spec["sample_stats"]["sample_height"]
+    est = estimate_run(run, threads=1)
+    assert spec["sample_stats"]["sample_state"] is None  # a sample built before the protocols: loose
+    assert est["consolidation_steps"] == math.ceil(0.6 * height / est["timestep_s"])
+    spec["sample_stats"]["sample_state"] = {"soil_protocol": "compacted"}
+    (run / "spec.json").write_text(json.dumps(spec))
+    est_c = estimate_run(run, threads=1)
+    per_m = consolidation_time_per_height("compacted", 500.0)
+    assert per_m < 0.6
+    assert est_c["consolidation_steps"] == math.ceil(per_m * height / est["timestep_s"])
+    assert est_c["shear_steps"] == est["shear_steps"]
+
+
 def test_export_writes_the_estimate_and_a_bad_one_reads_as_none(sample_dir, tmp_path):
     from srmyade.run.estimate import estimate_run, read_estimate
 

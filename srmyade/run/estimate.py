@@ -1,7 +1,9 @@
 """Cost estimate of a YADE direct shear run, printed by ``srmyade run`` before it starts.
 
-steps = consolidation (0.6 s/m x sample height of simulated time, measured) + shear
-displacement / (v dt), dt the density-scaling target when ``dst.density_scaling`` is on;
+steps = consolidation (simulated time per m of sample height, measured: 0.6 s/m for a loose or
+unknown sample, less for a ``compacted`` one, see :func:`consolidation_time_per_height`) x sample
+height / dt + shear displacement / (v dt), dt the density-scaling target when
+``dst.density_scaling`` is on;
 wall time = n_balls * steps / throughput,
 with the throughput (particle-steps per second) of the CohFrict + rolling law measured on a
 2-core machine (YADE-NOTES.md: 5.4e5 at -j1, 7.8e5 at -j2; ``benchmarks/bench_dst_scaling.py``
@@ -17,19 +19,48 @@ import numpy as np
 
 from srmyade.yade_scripts import srm_contract as contract
 
-__all__ = ["estimate_run", "read_estimate", "format_estimate", "paper_scale_estimate", "format_paper_scale",
+__all__ = ["estimate_run", "consolidation_time_per_height", "read_estimate", "format_estimate",
+           "paper_scale_estimate", "format_paper_scale",
            "compare_timing", "format_timing", "THROUGHPUT"]
 
 # particle-steps per second by thread count (measured, YADE 2023.02a, CohFrict + rolling)
 THROUGHPUT = {1: 5.4e5, 2: 7.8e5}
 CONSOLIDATION_TIME_PER_HEIGHT = 0.6  # s of simulated time per m of sample height (measured on
-# 40 mm samples: 2700 steps x 1.3e-5 s soil only, 3100 x 3.8e-6 s with a bonded block)
+# 40 mm samples: 2700 steps x 1.3e-5 s soil only, 3100 x 3.8e-6 s with a bonded block); kept for
+# loose and unknown samples (the demo's relaxed 80 mm sample takes 0.17-0.22 s/m, and its small
+# scenes run below the throughput, so its wall-time estimates hold)
+# a compacted sample (at rest at a few kPa) consolidates faster, the more so at a low stress:
+# measured on the 280 x 200 mm compacted sample (2026-12-22, docs/benchmarks.md, "Consolidation
+# from a compacted sample"), s/m by normal stress (kPa); linear between, constant outside
+CONSOLIDATION_COMPACTED = ((100.0, 0.049), (500.0, 0.129))
 
 
 def _throughput(threads: int) -> float:
     if threads in THROUGHPUT:
         return THROUGHPUT[threads]
     return THROUGHPUT[2] * (1 + 0.5 * math.log2(max(threads, 2) / 2))
+
+
+def consolidation_time_per_height(soil_protocol: str | None, normal_stress_kpa: float) -> float:
+    """Simulated consolidation time per m of sample height (s/m) the estimate assumes.
+
+    Parameters
+    ----------
+    soil_protocol : str or None
+        ``sample_stats.sample_state.soil_protocol`` of the run's spec (None: unknown).
+    normal_stress_kpa : float
+        The DST's normal stress.
+
+    Returns
+    -------
+    float
+        :data:`CONSOLIDATION_COMPACTED` interpolated in the normal stress for a ``compacted``
+        sample, :data:`CONSOLIDATION_TIME_PER_HEIGHT` otherwise.
+    """
+    if soil_protocol != "compacted":
+        return CONSOLIDATION_TIME_PER_HEIGHT
+    stress, per_m = zip(*CONSOLIDATION_COMPACTED)
+    return float(np.interp(float(normal_stress_kpa), stress, per_m))
 
 
 def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
@@ -53,7 +84,8 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     n = int(spec["sample_stats"]["n_balls"])
     shear = int(math.ceil(float(num["shear_displacement"]) / (float(num["shear_velocity"]) * dt)))
     height = float(spec["sample_stats"]["sample_height"])
-    cons = int(math.ceil(CONSOLIDATION_TIME_PER_HEIGHT * height / dt))
+    protocol = (spec["sample_stats"].get("sample_state") or {}).get("soil_protocol")
+    cons = int(math.ceil(consolidation_time_per_height(protocol, spec["normal_stress_kpa"]) * height / dt))
     wall = n * (shear + cons) / _throughput(threads)
     return {"n_balls": n, "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,
             "wall_time_s": wall, "threads": threads}
@@ -116,18 +148,23 @@ def format_timing(cmp_: dict) -> str:
 
 
 def paper_scale_estimate(*, threads: int = 2, n_balls: int = 78000, soil_r_min: float = 0.0048,
-                         block_r_min: float | None = None, inertial_number: float = 1e-3) -> dict:
+                         block_r_min: float | None = None, inertial_number: float = 1e-3,
+                         consolidation_s_per_m: float = CONSOLIDATION_TIME_PER_HEIGHT) -> dict:
     """Cost of the paper's DST (560 x 400 mm box, 56 mm of shear at 100 kPa), extrapolated.
 
     dt = 0.5 r_min sqrt(rho / E) (soil: rho 1850, E = (pi/2) 10 MPa; blocks: 2500, (pi/2) 110 MPa),
-    v from the inertial number (H = 0.4 m, d = 9.8 mm), consolidation as in :func:`estimate_run`.
+    v from the inertial number (H = 0.4 m, d = 9.8 mm), consolidation ``consolidation_s_per_m``
+    x 0.4 m of simulated time (:func:`consolidation_time_per_height`; the default is the loose
+    sample's, as the built paper sample is the ``paper`` protocol's).
     """
+    if consolidation_s_per_m <= 0:
+        raise ValueError(f"consolidation_s_per_m must be > 0, got {consolidation_s_per_m}")
     if block_r_min is None:
         dt = 0.5 * soil_r_min * math.sqrt(1850.0 / (0.5 * math.pi * 10e6))
     else:
         dt = 0.5 * block_r_min * math.sqrt(2500.0 / (0.5 * math.pi * 110e6))
     v = inertial_number * 0.4 / (0.0098 * math.sqrt(1850.0 / 1e5))
-    steps = int(0.056 / (v * dt) + CONSOLIDATION_TIME_PER_HEIGHT * 0.4 / dt)
+    steps = int(0.056 / (v * dt) + consolidation_s_per_m * 0.4 / dt)
     return {"n_balls": n_balls, "timestep_s": dt, "steps": steps, "shear_velocity_m_s": v,
             "wall_time_s": n_balls * steps / _throughput(threads), "threads": threads}
 

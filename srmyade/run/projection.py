@@ -8,8 +8,10 @@ The projection multiplies three things, each taken from a measurement where one 
   with the standard error of that mean; plus the soil balls of the built sample;
 - **steps**: the unscaled time step of the sample's smallest ball (as
   :func:`srmyade.run.estimate.paper_scale_estimate`: 0.5 r_min sqrt(rho / E) with the block
-  materials), times the density-scaling factor; consolidation (0.6 s of simulated time per m of
-  height) plus the shear displacement at the velocity of the nominal inertial number;
+  materials), times the density-scaling factor; consolidation (simulated time per m of height,
+  :func:`srmyade.run.estimate.consolidation_time_per_height` of the sample's soil protocol and
+  normal stress: ``compacted``, the paper preset's, by default) plus the shear displacement at the
+  velocity of the nominal inertial number;
 - **cost per step**: serial, balls x the cost per ball-step; over W MPI worker ranks
   (:func:`mpi_step_time`), balls x cost / W + a fixed cost per step + the exchange of the balls in
   the two boundary layers of a worker's slab (one largest-ball diameter either side of each face,
@@ -23,7 +25,7 @@ import math
 
 import numpy as np
 
-from srmyade.run.estimate import paper_scale_estimate
+from srmyade.run.estimate import consolidation_time_per_height, paper_scale_estimate
 
 __all__ = ["subset_generated", "class_ball_counts", "face_layer_balls", "mpi_step_time",
            "project_dst", "PAPER_BOX", "PAPER_SOIL_BALLS", "S_PER_BALL_STEP_J2"]
@@ -179,7 +181,8 @@ def mpi_step_time(n_balls: float, s_per_ball_step: float, workers: int, *, sync_
 
 def project_dst(n_balls: float, block_r_min_m: float, *, density_scaling_factor: float = 1.0,
                 inertial_number: float = 1e-3, s_per_ball_step: float = S_PER_BALL_STEP_J2,
-                workers: int = 0, **mpi_kw) -> dict:
+                workers: int = 0, soil_protocol: str | None = "compacted", normal_stress_kpa: float = 100.0,
+                **mpi_kw) -> dict:
     """Steps and wall time of the paper-scale DST of a sample.
 
     Parameters
@@ -196,6 +199,9 @@ def project_dst(n_balls: float, block_r_min_m: float, *, density_scaling_factor:
         Serial cost per ball-step (default: measured at -j2 on the paper sample).
     workers : int
         MPI worker ranks (0 = one process, at the cost given).
+    soil_protocol, normal_stress_kpa
+        The sample's ``soil.protocol`` and the DST's normal stress: they set the consolidation
+        time (:func:`srmyade.run.estimate.consolidation_time_per_height`; None = a loose sample).
     **mpi_kw
         ``sync_s``, ``exchange_s``, ``box`` of :func:`mpi_step_time`.
 
@@ -208,13 +214,15 @@ def project_dst(n_balls: float, block_r_min_m: float, *, density_scaling_factor:
     if not density_scaling_factor > 0 or not block_r_min_m > 0 or not n_balls > 0:
         raise ValueError(f"project_dst: n_balls ({n_balls}), block_r_min_m ({block_r_min_m}) and "
                          f"density_scaling_factor ({density_scaling_factor}) must be > 0")
+    cons = consolidation_time_per_height(soil_protocol, normal_stress_kpa)
     base = paper_scale_estimate(n_balls=int(n_balls), block_r_min=block_r_min_m,
-                                inertial_number=inertial_number)
+                                inertial_number=inertial_number, consolidation_s_per_m=cons)
     steps = base["steps"] / density_scaling_factor
     per_step = mpi_step_time(n_balls, s_per_ball_step, workers, **mpi_kw)
     return {"n_balls": float(n_balls), "block_r_min_mm": 1e3 * block_r_min_m,
             "timestep_s": base["timestep_s"] * density_scaling_factor, "steps": steps,
             "shear_velocity_m_s": base["shear_velocity_m_s"], "s_per_step": per_step,
             "wall_time_s": per_step * steps, "density_scaling_factor": density_scaling_factor,
-            "inertial_number": inertial_number, "workers": workers,
+            "inertial_number": inertial_number, "workers": workers, "soil_protocol": soil_protocol,
+            "normal_stress_kpa": normal_stress_kpa, "consolidation_s_per_m": cons,
             "s_per_ball_step": s_per_ball_step}
