@@ -121,7 +121,7 @@ def test_consolidation_counts_the_simulated_time_of_the_samples_protocol():
     assert loose == 0.6 and consolidation_time_per_height("relaxed", 500.0) == 0.6
     assert consolidation_time_per_height("paper", 300.0) == 0.6
     lo, hi = consolidation_time_per_height("compacted", 100.0), consolidation_time_per_height("compacted", 500.0)
-    assert 0 < lo < hi < loose
+    assert (lo, hi) == (0.049, 0.129) and hi < loose  # docs/benchmarks.md, the 280 mm compacted sample
     assert consolidation_time_per_height("compacted", 300.0) == pytest.approx((lo + hi) / 2)
     assert consolidation_time_per_height("compacted", 20.0) == lo  # constant outside the measured range
     assert consolidation_time_per_height("compacted", 900.0) == hi
@@ -132,8 +132,11 @@ def test_consolidation_counts_the_simulated_time_of_the_samples_protocol():
     p_l = project_dst(1e6, 2e-4, normal_stress_kpa=500.0, soil_protocol=None)
     assert p_l["steps"] - p_c["steps"] == pytest.approx((loose - hi) * 0.4 / p_c["timestep_s"], abs=1)
     assert p_c["consolidation_s_per_m"] == hi and p_l["consolidation_s_per_m"] == loose
-    with pytest.raises(ValueError, match="consolidation_s_per_m"):
-        paper_scale_estimate(consolidation_s_per_m=0.0)
+    for bad in (0.0, float("nan")):
+        with pytest.raises(ValueError, match="consolidation_s_per_m"):
+            paper_scale_estimate(consolidation_s_per_m=bad)
+    with pytest.raises(ValueError, match="normal_stress_kpa"):
+        project_dst(1e6, 2e-4, normal_stress_kpa=-100.0)
 
 
 def test_bad_projection_inputs_are_named():

@@ -217,6 +217,9 @@ def test_estimate_consolidation_follows_the_samples_protocol(sample_dir, tmp_pat
     assert per_m < 0.6
     assert est_c["consolidation_steps"] == math.ceil(per_m * height / est["timestep_s"])
     assert est_c["shear_steps"] == est["shear_steps"]
+    del spec["sample_stats"]["sample_state"]  # a spec written before the protocols existed: loose
+    (run / "spec.json").write_text(json.dumps(spec))
+    assert estimate_run(run, threads=1)["consolidation_steps"] == est["consolidation_steps"]
 
 
 def test_export_writes_the_estimate_and_a_bad_one_reads_as_none(sample_dir, tmp_path):

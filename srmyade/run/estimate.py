@@ -153,11 +153,31 @@ def paper_scale_estimate(*, threads: int = 2, n_balls: int = 78000, soil_r_min: 
     """Cost of the paper's DST (560 x 400 mm box, 56 mm of shear at 100 kPa), extrapolated.
 
     dt = 0.5 r_min sqrt(rho / E) (soil: rho 1850, E = (pi/2) 10 MPa; blocks: 2500, (pi/2) 110 MPa),
-    v from the inertial number (H = 0.4 m, d = 9.8 mm), consolidation ``consolidation_s_per_m``
-    x 0.4 m of simulated time (:func:`consolidation_time_per_height`; the default is the loose
-    sample's, as the built paper sample is the ``paper`` protocol's).
+    v from the inertial number (H = 0.4 m, d = 9.8 mm), steps = 0.056 m / (v dt) +
+    ``consolidation_s_per_m`` x 0.4 m / dt.
+
+    Parameters
+    ----------
+    threads : int
+        Threads of the one YADE process (sets the throughput).
+    n_balls : int
+        Balls of the sample.
+    soil_r_min : float
+        Smallest soil ball (m); sets dt when ``block_r_min`` is None (a soil-only DST).
+    block_r_min : float or None
+        Smallest block ball (m); sets dt of an S-RM DST.
+    inertial_number : float
+        Nominal inertial number of the shear velocity.
+    consolidation_s_per_m : float
+        Simulated consolidation time per m of height (:func:`consolidation_time_per_height`; the
+        default is a loose sample's, as the built paper sample is the ``paper`` protocol's).
+
+    Returns
+    -------
+    dict
+        ``n_balls, timestep_s, steps, shear_velocity_m_s, wall_time_s, threads``.
     """
-    if consolidation_s_per_m <= 0:
+    if not consolidation_s_per_m > 0:
         raise ValueError(f"consolidation_s_per_m must be > 0, got {consolidation_s_per_m}")
     if block_r_min is None:
         dt = 0.5 * soil_r_min * math.sqrt(1850.0 / (0.5 * math.pi * 10e6))

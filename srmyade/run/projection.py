@@ -199,9 +199,12 @@ def project_dst(n_balls: float, block_r_min_m: float, *, density_scaling_factor:
         Serial cost per ball-step (default: measured at -j2 on the paper sample).
     workers : int
         MPI worker ranks (0 = one process, at the cost given).
-    soil_protocol, normal_stress_kpa
-        The sample's ``soil.protocol`` and the DST's normal stress: they set the consolidation
-        time (:func:`srmyade.run.estimate.consolidation_time_per_height`; None = a loose sample).
+    soil_protocol : str or None
+        The sample's soil protocol (``sample_stats.sample_state.soil_protocol`` of a run's spec,
+        ``soil.protocol`` of its config; None = a loose sample): with ``normal_stress_kpa`` it sets
+        the consolidation time (:func:`srmyade.run.estimate.consolidation_time_per_height`).
+    normal_stress_kpa : float
+        The DST's normal stress (kPa, > 0).
     **mpi_kw
         ``sync_s``, ``exchange_s``, ``box`` of :func:`mpi_step_time`.
 
@@ -214,6 +217,8 @@ def project_dst(n_balls: float, block_r_min_m: float, *, density_scaling_factor:
     if not density_scaling_factor > 0 or not block_r_min_m > 0 or not n_balls > 0:
         raise ValueError(f"project_dst: n_balls ({n_balls}), block_r_min_m ({block_r_min_m}) and "
                          f"density_scaling_factor ({density_scaling_factor}) must be > 0")
+    if not normal_stress_kpa > 0:
+        raise ValueError(f"project_dst: normal_stress_kpa must be > 0, got {normal_stress_kpa}")
     cons = consolidation_time_per_height(soil_protocol, normal_stress_kpa)
     base = paper_scale_estimate(n_balls=int(n_balls), block_r_min=block_r_min_m,
                                 inertial_number=inertial_number, consolidation_s_per_m=cons)
