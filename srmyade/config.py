@@ -327,6 +327,11 @@ class MaterialsConfig:
                          "read from calibration files (recorded in spec.json, summary.json, report)")
     calibration_block: str | None = f(None, doc="block_calibration.yaml of `srmyade calibrate block` "
                                                 "(null: the one shipped with srmyade)")
+    calibration_block_by_resolution: list[str] | None = f(
+        None, doc="more block_calibration.yaml files, each made at another r_max / D (`srmyade "
+                  "calibrate block` with calibrate_block.rmax_over_D): the blocks of a "
+                  "block_balls.resolution_by_size class at that resolution take its bond strengths "
+                  "(null: the ones shipped, presets/calibrated_block_d15.yaml; []: none)")
     calibration_soil: str | None = f(None, doc="soil_calibration.yaml of `srmyade calibrate soil` "
                                                "(null: the one shipped, if any; else Table 3's soil)")
     bond_law: BondLawConfig = field(default_factory=BondLawConfig)
@@ -407,6 +412,10 @@ class CalibrateBlockConfig:
     variant: str = f("intact", choices=("intact", "fractured"),
                      doc="variant whose point-load UCS is matched to the shale's UCS")
     seeds: list[int] = f([1, 2, 3], doc="ball-model seeds averaged per evaluation (>= 3)")
+    statistic: str = f("mean", choices=("mean", "median"),
+                       doc="UCS_eq over the seeds matched to the target: mean, or median where some "
+                           "ball models do not fail before max_strain (coarse blocks, "
+                           "docs/calibration.md)")
     rmax_over_D: float | None = f(None, lo=0, hi=0.5, lo_open=True,
                                   doc="resolution (null: block_balls.rmax_over_D)")
     rate_m_s: float = f(0.05, lo=0, lo_open=True, doc="platen speed (quasi-static: see docs)")
@@ -838,6 +847,8 @@ def load_config(source: str | Path | dict | None = None, *, preset: str | None =
 
 
 SHIPPED_CALIBRATION = {"block": "calibrated_block.yaml", "soil": "calibrated_soil.yaml"}
+# block calibrations at the coarser resolutions of a resolution policy (docs/calibration.md)
+SHIPPED_BLOCK_BY_RESOLUTION = ("calibrated_block_d15.yaml",)
 # what a calibration file may set, per section
 _CALIBRATION_KEYS = {"block": ("block", "bond_law"), "soil": ("soil",)}
 

@@ -242,3 +242,50 @@ def test_config_keys_win_over_the_calibration_and_are_named(tmp_path):
     assert cfg.materials.calibration_overrides == ["materials.block.bond_shear_mpa"]
     assert materials_profile_label(cfg.materials).endswith("overridden by the config: "
                                                            "materials.block.bond_shear_mpa")
+
+
+def _evaluations(path, k, table):
+    """An evaluations.csv of finished tests: ``table`` maps (strength, variant) to UCS_eq by seed."""
+    import csv
+
+    from srmyade.calibrate.block import EVAL_COLUMNS
+
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=EVAL_COLUMNS)
+        w.writeheader()
+        for (x, variant), ucs in table.items():
+            for seed, u in enumerate(ucs, start=1):
+                w.writerow({"bond_strength_mpa": x, "seed": seed, "rmax_over_D": k, "variant": variant,
+                            "rate_m_s": 0.05, "purpose": "search" if variant == "intact" else "companion",
+                            "peak_force_kn": 0.15 * u, "De_mm": 58.0, "ucs_eq_mpa": u, "width_mm": 64.0,
+                            "height_mm": 42.0, "strain_at_peak": 0.1, "cracks_tensile": 5, "cracks_shear": 0,
+                            "cracks_by_moment": 3, "n_balls": 575, "n_bonds": 1100, "steps": 20000,
+                            "wall_s": 20.0, "post_peak_drop_seen": u < 8, "status": "ok", "run_dir": "runs/x"})
+
+
+@pytest.mark.parametrize("statistic", ["median", "mean"])
+def test_calibration_statistic_with_a_ball_model_that_does_not_fail(tmp_path, monkeypatch, statistic):
+    """Seed 3 of 5 never fails (UCS_eq 30 MPa): the median of the others' 4.3 MPa matches the
+    target at 3 MPa, the mean (9.4 MPa) matches nothing. Resumed from finished tests: no YADE."""
+    import srmyade.calibrate.block_plots as plots
+    from srmyade.calibrate.block import CalibrationFailed, calibrate_block
+
+    monkeypatch.setattr(plots, "plot_block_calibration", lambda *a, **k: None)
+    k = 1.0 / 15
+    cfg = load_config("paper", overrides={"materials": {"profile": "table3"}, "calibrate_block": {
+        "rmax_over_D": k, "seeds": [1, 2, 3, 4, 5], "statistic": statistic, "rate_check": False,
+        "max_evaluations": 2}})
+    _evaluations(tmp_path / "evaluations.csv", k, {
+        (1.5, "intact"): [2.0, 2.1, 2.2, 1.9, 2.0], (1.5, "fractured"): [1.8] * 5,
+        (3.0, "intact"): [4.2, 4.3, 30.0, 4.4, 4.3], (3.0, "fractured"): [3.6, 3.7, 25.0, 3.9, 3.8]})
+    if statistic == "mean":
+        with pytest.raises(CalibrationFailed, match="closest bond strength 1.5 MPa gives UCS_eq 2.04 MPa"):
+            calibrate_block(cfg, tmp_path, log=lambda *a: None)
+        return
+    s = calibrate_block(cfg, tmp_path, log=lambda *a: None)
+    assert s["bond_tensile_mpa"] == s["bond_shear_mpa"] == 3.0
+    assert s["statistic"] == "median" and s["achieved_ucs_mpa"] == 4.3
+    assert s["ucs_eq_mean_mpa"] == pytest.approx(9.44) and s["fractured_ucs_eq_mpa"] == 3.8
+    cal = yaml.safe_load((tmp_path / "block_calibration.yaml").read_text())
+    assert cal["calibration"]["statistic"] == "median" and cal["calibration"]["rmax_over_D"] == k
+    assert cal["block"]["bond_tensile_mpa"] == 3.0

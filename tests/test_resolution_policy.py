@@ -11,10 +11,12 @@ import pytest
 from srmyade.config import ConfigError, load_config
 from srmyade.generate.io import GeneratedSet
 from srmyade.pack import RadialShape, build_block_models, shape_volume, sphere_directions
-from srmyade.pack.resolution import block_rmax_over_D, calibration_warnings, policy_record
+from srmyade.pack.resolution import block_rmax_over_D, calibration_warnings, policy_record, resolution_calibrations
 from srmyade.post.cracks_by_size import cracks_by_size, markdown_table
 from srmyade.run.export import export_dst
+from srmyade.run.materials import cohesion_from_pfc
 from srmyade.run.synthetic import make_test_sample
+from srmyade.yade_scripts.srm_contract import BOND_CLASS_KEYS, bond_cohesions, check_spec
 
 COARSE = [{"d_max_mm": 25.0, "rmax_over_D": 0.1}]
 
@@ -170,9 +172,9 @@ def test_spec_records_the_policy_and_warns_when_calibrated(tmp_path):
     sdir, arrays = _sample_with_policy(tmp_path, COARSE)
     D = float(arrays["block_size_mm"][0])
     assert D <= 25.0  # the test block is in the coarse class
-    # calibrated profile (paper preset: r_max = D/20 calibration)
+    # calibrated profile (paper preset: r_max = D/20 calibration), no calibration at D/10
     run = export_dst(sdir, tmp_path / "cal", variant="fractured", normal_stress_kpa=100,
-                     cfg=load_config("paper"))
+                     cfg=load_config("paper", overrides={"materials": {"calibration_block_by_resolution": []}}))
     spec = json.loads((run / "spec.json").read_text())
     pol = spec["sample_stats"]["resolution_policy"]
     assert pol["uniform"] is False and pol["calibration_rmax_over_D"] == 0.05
@@ -180,6 +182,8 @@ def test_spec_records_the_policy_and_warns_when_calibrated(tmp_path):
     assert pol["classes"][0]["n_blocks"] == 1
     assert pol["classes"][0]["n_balls"] == int(np.count_nonzero(arrays["ball_owner"] == 0))
     assert len(pol["warnings"]) == 1 and pol["warnings"][0] in spec["warnings"]
+    assert [c["bond_calibration"] for c in pol["classes"]] == [None, "srmyade/presets/calibrated_block.yaml"]
+    assert "block_bond_classes" not in spec["materials"]
     # table3 (the demo): no calibrated strength, the policy recorded, no warning
     run = export_dst(sdir, tmp_path / "t3", variant="fractured", normal_stress_kpa=100,
                      cfg=load_config("demo"))
@@ -187,6 +191,81 @@ def test_spec_records_the_policy_and_warns_when_calibrated(tmp_path):
     assert spec["sample_stats"]["resolution_policy"]["warnings"] == []
     assert spec["sample_stats"]["resolution_policy"]["calibration_rmax_over_D"] is None
     assert "warnings" not in spec
+
+
+def _calibration_at(tmp_path, k, strength_mpa, name="cal.yaml", **block):
+    """A block calibration file made at ``r_max = D * k`` with bond strength ``strength_mpa``
+    (the shipped D/20 file's materials and bond law, ``block`` keys changed)."""
+    import yaml
+
+    from srmyade.config import calibration_file
+
+    cal = yaml.safe_load(calibration_file("block", None).read_text())
+    cal["block"].update(bond_tensile_mpa=strength_mpa, bond_shear_mpa=strength_mpa, **block)
+    cal["calibration"]["rmax_over_D"] = k
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(cal))
+    return str(path)
+
+
+def test_a_class_with_its_own_calibration_takes_its_bond_strength(tmp_path):
+    sdir, arrays = _sample_with_policy(tmp_path, COARSE)
+    cal = _calibration_at(tmp_path, 0.1, 5.5)
+    cfg = load_config("paper", overrides={"materials": {"calibration_block_by_resolution": [cal]}})
+    run = export_dst(sdir, tmp_path / "r", variant="fractured", normal_stress_kpa=100, cfg=cfg)
+    spec = json.loads((run / "spec.json").read_text())
+    pol = spec["sample_stats"]["resolution_policy"]
+    assert pol["warnings"] == [] and not any("resolution_by_size" in w for w in spec.get("warnings", []))
+    assert [c["bond_calibration"] for c in pol["classes"]] == [cal, "srmyade/presets/calibrated_block.yaml"]
+    (row,) = spec["materials"]["block_bond_classes"]
+    assert set(row) == set(BOND_CLASS_KEYS)
+    assert (row["D_min_mm"], row["D_max_mm"], row["rmax_over_D"], row["source"]) == (0.0, 25.0, 0.1, cal)
+    assert row["bond_tensile_mpa"] == row["bond_shear_mpa"] == 5.5
+    assert row["normal_cohesion"] == pytest.approx(math.pi * 5.5e6, rel=1e-12)
+    assert row["normal_cohesion"] == pytest.approx(cohesion_from_pfc(5.5e6), rel=1e-12)
+    assert f"(D/10): bond strengths 5.5 / 5.5 MPa of {cal}" in spec["materials_profile"]
+    check_spec(spec)
+    # the bonds of the block (D <= 25 mm) take the class's cohesion, not the D/20 material's
+    own = arrays["ball_owner"]
+    sn, ss = bond_cohesions(own[arrays["bonds"][:, 0]], arrays["block_size_mm"], spec["materials"])
+    assert np.all(sn == row["normal_cohesion"]) and np.all(ss == row["shear_cohesion"])
+    assert sn[0] != spec["materials"]["block"]["normal_cohesion"]
+
+
+def test_bond_cohesions_follow_the_size_classes():
+    mats = {"block": {"normal_cohesion": 1.0, "shear_cohesion": 2.0},
+            "block_bond_classes": [
+                {"D_min_mm": 0.0, "D_max_mm": 20.0, "normal_cohesion": 10.0, "shear_cohesion": 20.0},
+                {"D_min_mm": 20.0, "D_max_mm": 40.0, "normal_cohesion": 30.0, "shear_cohesion": 40.0}]}
+    D = np.array([10.0, 20.0, 20.5, 40.0, 40.01, 80.0])
+    sn, ss = bond_cohesions([0, 1, 2, 3, 4, 5, 0], D, mats)
+    assert sn.tolist() == [10.0, 10.0, 30.0, 30.0, 1.0, 1.0, 10.0]
+    assert ss.tolist() == [20.0, 20.0, 40.0, 40.0, 2.0, 2.0, 20.0]
+    # no classes, or no sizes: every bond takes the block material's
+    assert bond_cohesions([0, 5], D, {"block": mats["block"]})[0].tolist() == [1.0, 1.0]
+    assert bond_cohesions([0, 5], None, mats)[1].tolist() == [2.0, 2.0]
+    with pytest.raises(Exception, match="outside 0..5 of sample.npz block_size_mm"):
+        bond_cohesions([6], D, mats)
+
+
+def test_resolution_calibrations_check_their_files(tmp_path):
+    mats = load_config("paper").materials
+    shipped, notes = resolution_calibrations(mats)
+    assert notes == [] and list(shipped) == [pytest.approx(1 / 15)]  # presets/calibrated_block_d15.yaml
+    for k, v in shipped.items():  # every shipped one applies to the paper preset, at a coarser resolution
+        assert k > 0.05 and v["source"].startswith("srmyade/presets/calibrated_block_d")
+        assert v["bond_tensile_mpa"] > 0
+    assert resolution_calibrations(load_config("demo").materials) == ({}, [])  # table3
+    ok = _calibration_at(tmp_path, 0.1, 5.0)
+    for bad, match in ((_calibration_at(tmp_path, 0.1, 5.0, "E.yaml", young_mpa=50.0), "another block material"),
+                       (_calibration_at(tmp_path, 0.05, 5.0, "same.yaml"), "main block calibration's resolution"),
+                       (str(tmp_path / "missing.yaml"), "no such file")):
+        with pytest.raises(ConfigError, match=match):
+            resolution_calibrations(load_config("paper", overrides={
+                "materials": {"calibration_block_by_resolution": [ok, bad]}}).materials)
+    got, _ = resolution_calibrations(load_config("paper", overrides={
+        "materials": {"calibration_block_by_resolution": [ok]}}).materials)
+    assert list(got) == [0.1] and got[0.1]["bond_shear_mpa"] == 5.0
 
 
 def test_spec_without_a_record_says_null(tmp_path):
@@ -291,3 +370,34 @@ def test_build_writes_the_policy_to_sample_json(tmp_path):
         assert arr["ball_radius"][own == k].max() <= r_max * (1 + 1e-9)
     assert rec["calibration_rmax_over_D"] == 0.05
     assert len(rec["warnings"]) == 1 and "D/4" in rec["warnings"][0] and "D/5" in rec["warnings"][0]
+
+
+@pytest.mark.yade
+def test_a_class_strength_reaches_the_bonds_in_yade(tmp_path):
+    """The same block crushed with its bond strength set by its size class and set directly on
+    the block material gives the same run to the last digit; the main strength does not."""
+    from srmyade.run import run_ucs
+
+    sdir = tmp_path / "s"
+    make_test_sample(sdir, diameter=0.06, height=0.04, blocks=[((0.0, 0.0, 0.02), 0.012)],
+                     block_ball_radius=0.002, seed=2)
+    with np.load(sdir / "sample.npz") as d:
+        arrays = dict(d)
+    assert float(arrays["block_size_mm"][0]) <= 25.0
+    (sdir / "sample.json").write_text(json.dumps({"resolution_policy": policy_record(_bb(COARSE), arrays)}))
+    cal = _calibration_at(tmp_path, 0.1, 0.3)
+    common = {"variant": "intact", "rate_m_s": 0.1, "max_strain": 0.1, "threads": 1, "show_progress": False}
+    runs = {}
+    for name, mats in (("class", {"calibration_block_by_resolution": [cal]}),
+                       ("direct", {"calibration_block_by_resolution": [],
+                                   "block": {"bond_tensile_mpa": 0.3, "bond_shear_mpa": 0.3}}),
+                       ("main", {"calibration_block_by_resolution": []})):
+        run_dir, summ = run_ucs(sdir, tmp_path / name, cfg=load_config("paper", overrides={"materials": mats}),
+                                **common)
+        assert summ["status"] == "ok"
+        runs[name] = (summ, (run_dir / "force_displacement.csv").read_text())
+    (c, c_fd), (d, d_fd), (m, _) = runs["class"], runs["direct"], runs["main"]
+    assert c["peak_force_kn"] == d["peak_force_kn"] and c_fd == d_fd
+    assert (c["cracks_tensile"], c["cracks_shear"]) == (d["cracks_tensile"], d["cracks_shear"])
+    assert c["cracks_tensile"] + c["cracks_shear"] > 0
+    assert m["peak_force_kn"] > 2 * c["peak_force_kn"]  # 3.77 MPa bonds against 0.3 MPa

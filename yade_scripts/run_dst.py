@@ -183,7 +183,8 @@ def build_scene(spec):
     O.dt = float(spec["numerics"]["timestep_safety"]) * dt_crit
     bond_pairs = []
     if len(sample["bonds"]):
-        bond_pairs = sc.make_bonds(sample["bonds"], balls["ball_ids"], spec)
+        bond_pairs = sc.make_bonds(sample["bonds"], balls["ball_ids"], spec, owner=sample["owner"],
+                                   block_size_mm=sample.get("block_size_mm"))
     soil = sample["owner"] == SOIL
     rad_soil = sample["radius"][soil] if np.any(soil) else sample["radius"]
     st = DstState(

@@ -57,7 +57,8 @@ def build(spec):
     O.engines = sc.make_engines(spec, with_facets=False)
     dt_crit = sc.critical_timestep(rad, np.zeros(len(sel), int), spec["materials"], spec["variant"])
     O.dt = float(spec["numerics"]["timestep_safety"]) * dt_crit
-    pairs = sc.make_bonds(bonds, balls["ball_ids"], spec) if len(bonds) else []
+    pairs = sc.make_bonds(bonds, balls["ball_ids"], spec, owner=block["owner"],
+                          block_size_mm=s.get("block_size_mm")) if len(bonds) else []
     return {"ball_ids": [int(i) for i in balls["ball_ids"]], "floor": floor, "top": top,
             "height": h, "pairs": pairs, "n_balls": len(sel), "dt_crit": dt_crit,
             "r_max": float(np.max(rad)), "width": float(np.ptp(pos[:, 0]) + 2 * np.max(rad))}

@@ -191,11 +191,14 @@ def make_engines(spec, *, with_facets=True, density_scaling=None):
 
 
 # --------------------------------------------------------------------------- bonds and cracks
-def make_bonds(bonds, ball_ids, spec):
+def make_bonds(bonds, ball_ids, spec, owner=None, block_size_mm=None):
     """Create exactly the listed bonded pairs (``utils.createInteraction``), as CohFrictPhys.
 
     Each bond gets ``normalAdhesion = normal_cohesion * min(R1, R2)**2`` and ``shearAdhesion =
-    shear_cohesion * min(R1, R2)**2`` (N; the law's limits), ``unp = penetrationDepth`` so a bond
+    shear_cohesion * min(R1, R2)**2`` (N; the law's limits), the cohesions of its block's size
+    class (``spec["materials"]["block_bond_classes"]``, :func:`srm_contract.bond_cohesions`,
+    given ``owner`` of every ball and ``block_size_mm``) or else of the ``block`` material,
+    ``unp = penetrationDepth`` so a bond
     made across a gap starts force-free, and an unlimited bending moment while intact
     (``maxRollPl = -1``). The bond law (``spec["materials"]["bond_law"]``) then sets
     ``cohesionDisablesFriction`` (no Fn tan(phi) in the intact bond's shear strength unless
@@ -211,20 +214,23 @@ def make_bonds(bonds, ball_ids, spec):
     """
     m = spec["materials"]["block"]
     law = spec["materials"]["bond_law"]
-    sn, ss = float(m["normal_cohesion"]), float(m["shear_cohesion"])
+    bond_block = np.asarray(owner, int)[np.asarray(bonds, int).reshape(-1, 2)[:, 0]] \
+        if owner is not None else np.zeros(len(bonds), int)
+    sn_all, ss_all = contract.bond_cohesions(bond_block, block_size_mm if owner is not None else None,
+                                             spec["materials"])
     young, ratio = float(m["young"]), float(m["poisson"])
     lam = float(law["radius_multiplier"])
     pfc, moments = law["pair_stiffness"] == "pfc", bool(law["moment_strength"])
     out = []
-    for a, b in bonds:
+    for (a, b), sn, ss in zip(bonds, sn_all, ss_all):
         ia, ib = int(ball_ids[a]), int(ball_ids[b])
         i = utils.createInteraction(ia, ib)
         ph, ge = i.phys, i.geom
         r1, r2 = O.bodies[ia].shape.radius, O.bodies[ib].shape.radius
         rmin = min(r1, r2)
         ph.cohesionBroken = False
-        ph.normalAdhesion = sn * rmin ** 2
-        ph.shearAdhesion = ss * rmin ** 2
+        ph.normalAdhesion = float(sn) * rmin ** 2
+        ph.shearAdhesion = float(ss) * rmin ** 2
         ph.unp = ge.penetrationDepth
         ph.maxRollPl = -1.0
         ph.fragile = True

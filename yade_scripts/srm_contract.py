@@ -76,9 +76,16 @@ WALL_KEYS = ("young", "poisson", "friction_angle", "density")
 BOND_LAW_KEYS = ("friction_while_bonded", "moment_strength", "moment_factor", "radius_multiplier",
                  "pair_stiffness")
 PAIR_STIFFNESS = ("pfc", "yade")
+# Bond strengths by block size class (optional): a resolution policy's coarse classes with their
+# own block calibration (docs/calibration.md, *Block calibration per resolution*). Each row:
+# D_min_mm, D_max_mm (null: no upper bound), rmax_over_D, normal_cohesion, shear_cohesion (Pa,
+# YADE's), bond_tensile_mpa, bond_shear_mpa (PFC's), source (the calibration file). A block of
+# size D takes the first row with D_min_mm < D <= D_max_mm; a block in no row takes ``block``'s.
+BOND_CLASS_KEYS = ("D_min_mm", "D_max_mm", "rmax_over_D", "normal_cohesion", "shear_cohesion",
+                   "bond_tensile_mpa", "bond_shear_mpa", "source")
 MATERIALS = {"soil": MATERIAL_KEYS, "block": MATERIAL_KEYS + BOND_KEYS,
              "soil_block": MATERIAL_KEYS, "clump": MATERIAL_KEYS, "wall": WALL_KEYS,
-             "bond_law": BOND_LAW_KEYS}
+             "bond_law": BOND_LAW_KEYS, "block_bond_classes?": None}
 
 DST_NUMERICS = (
     "timestep_safety", "damping", "gravity", "servo_gain", "servo_max_velocity",
@@ -254,8 +261,53 @@ def select_variant(arrays, variant: str, path: str = "sample.npz") -> dict:
         bonds = np.unique(np.sort(bonds, axis=1), axis=0)
     out = {"pos": pos[index], "radius": rad[index], "owner": own[index], "bonds": bonds,
            "dropped_bonds": int(len(pairs) - int(same.sum())), "index": index}
+    if "block_size_mm" in files:
+        out["block_size_mm"] = np.asarray(arrays["block_size_mm"], float)
     out.update({k: float(arrays[k]) for k in BOX_ARRAYS})
     return out
+
+
+def bond_cohesions(bond_block, block_size_mm, materials: dict):
+    """YADE cohesions (Pa) of each bond: its block's size class's, else ``materials["block"]``'s.
+
+    Parameters
+    ----------
+    bond_block : array_like of int (B,)
+        Block (``ball_owner``) of each bond.
+    block_size_mm : array_like (K,) or None
+        Size D of every block (``sample.npz`` ``block_size_mm``); None: every bond takes the
+        ``block`` material's strengths.
+    materials : dict
+        ``spec["materials"]``, with the optional ``block_bond_classes`` rows (``BOND_CLASS_KEYS``).
+
+    Returns
+    -------
+    (ndarray (B,), ndarray (B,))
+        ``normal_cohesion`` and ``shear_cohesion`` of each bond.
+
+    Raises
+    ------
+    SpecError
+        A bond's block has no size (``block_size_mm`` too short) while size classes are given.
+    """
+    k = np.asarray(bond_block, int).reshape(-1)
+    sn = np.full(len(k), float(materials["block"]["normal_cohesion"]))
+    ss = np.full(len(k), float(materials["block"]["shear_cohesion"]))
+    rows = materials.get("block_bond_classes") or []
+    if not rows or not len(k) or block_size_mm is None:
+        return sn, ss
+    size = np.asarray(block_size_mm, float).reshape(-1)
+    if k.min() < 0 or k.max() >= len(size):
+        raise SpecError("spec.json materials.block_bond_classes: bonds of blocks outside "
+                        "0..%d of sample.npz block_size_mm; rebuild the sample" % (len(size) - 1))
+    d = size[k]
+    done = np.zeros(len(k), bool)
+    for r in rows:
+        hi = math.inf if r["D_max_mm"] is None else float(r["D_max_mm"])
+        sel = ~done & (d > float(r["D_min_mm"])) & (d <= hi)
+        sn[sel], ss[sel] = float(r["normal_cohesion"]), float(r["shear_cohesion"])
+        done |= sel
+    return sn, ss
 
 
 # --------------------------------------------------------------------------- numerics

@@ -259,9 +259,11 @@ def calibrate_block(cfg: Config, out_dir: str | Path, *, mesh: str | Path | None
     bench = _Bench(cfg, out, shape, basis, size, threads, log)
     rate = cb.rate_m_s
 
+    stat = np.median if cb.statistic == "median" else np.mean
+
     def mean_ucs(strength: float) -> float:
         rows = [bench.test(strength, s, k, cb.variant, rate, "search") for s in seeds]
-        return float(np.mean([float(r["ucs_eq_mpa"]) for r in rows]))
+        return float(stat([float(r["ucs_eq_mpa"]) for r in rows]))
 
     prior = sorted({float(r["bond_strength_mpa"]) for r in bench.done.values()
                     if r.get("purpose") == "search" and float(r["rmax_over_D"]) == k})
@@ -284,10 +286,12 @@ def calibrate_block(cfg: Config, out_dir: str | Path, *, mesh: str | Path | None
         rate_check = {"rate_m_s": rate, "half_rate_m_s": 0.5 * rate, "peak_kn": p1,
                       "half_rate_peak_kn": p2, "change_pct": 100.0 * (p1 - p2) / p2}
     w, h = float(seed_rows[0]["width_mm"]), float(seed_rows[0]["height_mm"])
-    band = {f"k{kk:g}": float(np.mean(ucs_seeds)) * kk / cb.point_load_k for kk in cb.point_load_k_band}
+    band = {f"k{kk:g}": float(stat(ucs_seeds)) * kk / cb.point_load_k for kk in cb.point_load_k_band}
     bond = with_bond_strength(cfg, res.x).materials.block
     summary = {
-        "target_ucs_mpa": target, "target_spread_mpa": spread, "achieved_ucs_mpa": float(np.mean(ucs_seeds)),
+        "target_ucs_mpa": target, "target_spread_mpa": spread, "achieved_ucs_mpa": float(stat(ucs_seeds)),
+        "statistic": cb.statistic, "ucs_eq_mean_mpa": float(np.mean(ucs_seeds)),
+        "ucs_eq_median_mpa": float(np.median(ucs_seeds)),
         "relative_error": float(err), "within_tolerance": bool(abs(err) <= cb.tolerance),
         "tolerance": cb.tolerance, "k": cb.point_load_k, "ucs_at_k_band_mpa": band,
         "bond_tensile_mpa": bond.bond_tensile_mpa, "bond_shear_mpa": bond.bond_shear_mpa,
@@ -295,7 +299,7 @@ def calibrate_block(cfg: Config, out_dir: str | Path, *, mesh: str | Path | None
         "seed_cv": float(np.std(ucs_seeds, ddof=1) / np.mean(ucs_seeds)) if len(seeds) > 1 else None,
         "peak_force_by_seed_kn": [float(r["peak_force_kn"]) for r in seed_rows],
         "target_force_kn": point_load.force_for_ucs_kn(target, w, h, cb.point_load_k),
-        f"{other}_ucs_eq_mpa": float(np.mean([float(r["ucs_eq_mpa"]) for r in other_rows])),
+        f"{other}_ucs_eq_mpa": float(stat([float(r["ucs_eq_mpa"]) for r in other_rows])),
         f"{other}_peak_force_kn": [float(r["peak_force_kn"]) for r in other_rows],
         "rmax_over_D": k, "size_mm": cb.size_mm, "shape": name, "width_mm": w, "height_mm": h,
         "De_mm": float(seed_rows[0]["De_mm"]), "n_fractures": len(bench.fractures),
@@ -338,6 +342,7 @@ def write_calibration_yaml(path: Path, cfg: Config, block, summary: dict) -> Non
             "achieved_ucs_mpa": round(summary["achieved_ucs_mpa"], 4),
             "relative_error": round(summary["relative_error"], 4), "k": summary["k"],
             "seeds": summary["seeds"], "seed_cv": summary["seed_cv"],
+            **({"statistic": summary["statistic"]} if summary["statistic"] != "mean" else {}),
             "rmax_over_D": summary["rmax_over_D"], "size_mm": summary["size_mm"],
             "shape": summary["shape"], "variant": summary["variant"],
             "void_rule": summary["void_rule"], "quick": summary["quick"],

@@ -16,7 +16,12 @@ from srmyade.pack.placement import balls_outside_cylinder, place_blocks
 from srmyade.pack.plots import plot_sample
 from srmyade.pack.protocol import protocol_soil
 from srmyade.pack.relax import overlap_stats, relax_soil
-from srmyade.pack.resolution import block_rmax_over_D, calibrated_rmax_over_D, policy_record
+from srmyade.pack.resolution import (
+    block_rmax_over_D,
+    calibrated_rmax_over_D,
+    policy_record,
+    resolution_calibrations,
+)
 from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
 from srmyade.pack.shapes import RadialShape
 from srmyade.pack.soil import ball_porosity, overlap_degree, porosity_curve, soil_fill, union_porosity
@@ -467,7 +472,8 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
 
 def _resolution_policy(cfg, arrays: dict) -> dict:
     """The ``resolution_policy`` record of ``sample.json``; its calibration warnings are logged."""
-    rec = policy_record(cfg.block_balls, arrays, *calibrated_rmax_over_D(cfg.materials))
+    rec = policy_record(cfg.block_balls, arrays, *calibrated_rmax_over_D(cfg.materials),
+                        by_resolution=resolution_calibrations(cfg.materials)[0])
     for w in rec["warnings"]:
         _log.warning("%s", w)
     return rec

@@ -20,7 +20,11 @@ import numpy as np
 import yaml
 
 __all__ = ["class_bounds_mm", "block_class_index", "block_rmax_over_D", "policy_record", "calibrated_rmax_over_D",
-           "calibration_warnings"]
+           "resolution_calibrations", "calibration_warnings", "with_calibrations"]
+
+# the block keys a calibration at another resolution must share with the main one: only the
+# bond strengths may differ (one YADE block material, one contact law)
+_SHARED_BLOCK_KEYS = ("density_kg_m3", "damping", "young_mpa", "poisson", "friction", "rolling")
 
 
 def class_bounds_mm(bb_cfg) -> list[tuple[float, float, float]]:
@@ -80,7 +84,7 @@ def _class_counts(ids: np.ndarray, owner: np.ndarray, bonds: np.ndarray) -> dict
 
 
 def policy_record(bb_cfg, arrays: dict, calibration_rmax: float | None = None,
-                  calibration_source: str | None = None) -> dict:
+                  calibration_source: str | None = None, by_resolution: dict | None = None) -> dict:
     """The ``resolution_policy`` record of ``sample.json`` and ``spec.json``.
 
     Parameters
@@ -94,13 +98,17 @@ def policy_record(bb_cfg, arrays: dict, calibration_rmax: float | None = None,
         None when the block strengths are not calibrated (``materials.profile: table3``).
     calibration_source : str, optional
         The calibration file, named in the warnings.
+    by_resolution : dict, optional
+        The calibrations at other resolutions (:func:`resolution_calibrations`).
 
     Returns
     -------
     dict
         ``uniform`` (bool), ``rmin_over_rmax``, ``calibration_rmax_over_D``, ``classes`` (rows
         ``D_min_mm, D_max_mm`` (null: no upper bound), ``rmax_over_D, n_blocks, n_balls,
-        n_bonds_intact, balls_per_block_mean`` over the placed blocks) and ``warnings``.
+        n_bonds_intact, balls_per_block_mean`` over the placed blocks, and ``bond_calibration``:
+        the file whose bond strengths the class takes, null when none is at its resolution),
+        and ``warnings``.
     """
     D = np.asarray(arrays["block_size_mm"], float)
     owner = np.asarray(arrays["ball_owner"], int)
@@ -111,11 +119,29 @@ def policy_record(bb_cfg, arrays: dict, calibration_rmax: float | None = None,
         row = {"D_min_mm": lo, "D_max_mm": None if math.isinf(hi) else hi, "rmax_over_D": res}
         row.update(_class_counts(np.flatnonzero(cls == i), owner, bonds))
         classes.append(row)
-    return {"uniform": not bb_cfg.resolution_by_size,
-            "rmin_over_rmax": float(bb_cfg.rmin_over_rmax),
-            "calibration_rmax_over_D": calibration_rmax,
-            "classes": classes,
-            "warnings": calibration_warnings(classes, calibration_rmax, calibration_source)}
+    return with_calibrations({"uniform": not bb_cfg.resolution_by_size,
+                              "rmin_over_rmax": float(bb_cfg.rmin_over_rmax), "classes": classes},
+                             calibration_rmax, calibration_source, by_resolution)
+
+
+def with_calibrations(rec: dict, calibration_rmax: float | None, source: str | None = None,
+                      by_resolution: dict | None = None) -> dict:
+    """A policy record (:func:`policy_record`) with its calibration fields (re)done for a set
+    of block calibrations: ``calibration_rmax_over_D``, each class's ``bond_calibration`` and
+    the ``warnings``. Arguments as :func:`policy_record`'s; returns a new dict."""
+    extra = by_resolution or {}
+    classes = []
+    for r in rec["classes"]:
+        k = float(r["rmax_over_D"])
+        src = None
+        if calibration_rmax is not None:
+            if abs(k - calibration_rmax) <= 1e-9:
+                src = source
+            else:
+                src = next((v["source"] for kk, v in extra.items() if abs(k - kk) <= 1e-9), None)
+        classes.append(dict(r, bond_calibration=src))
+    return dict(rec, calibration_rmax_over_D=calibration_rmax, classes=classes,
+                warnings=calibration_warnings(classes, calibration_rmax, source, extra))
 
 
 def calibrated_rmax_over_D(mats) -> tuple[float | None, str | None]:
@@ -128,8 +154,9 @@ def calibrated_rmax_over_D(mats) -> tuple[float | None, str | None]:
     Returns
     -------
     (float or None, str or None)
-        ``calibration.rmax_over_D`` of the block calibration file and its path; ``(None, None)``
-        for ``materials.profile: table3`` or a calibration file without the record.
+        ``calibration.rmax_over_D`` of the block calibration file and its path
+        (``srmyade/presets/NAME`` for a shipped one); ``(None, None)`` for
+        ``materials.profile: table3`` or a calibration file without the record.
     """
     from srmyade.config import calibration_file
 
@@ -140,7 +167,71 @@ def calibrated_rmax_over_D(mats) -> tuple[float | None, str | None]:
         return None, None
     cal = yaml.safe_load(Path(path).read_text()) or {}
     k = (cal.get("calibration") or {}).get("rmax_over_D")
-    return (None if k is None else float(k)), str(path)
+    return (None if k is None else float(k)), (str(path) if mats.calibration_block
+                                                else f"srmyade/presets/{Path(path).name}")
+
+
+def resolution_calibrations(mats) -> tuple[dict[float, dict], list[str]]:
+    """The block calibrations at other resolutions than the main one, for the coarse (or fine)
+    classes of a resolution policy (``materials.calibration_block_by_resolution``).
+
+    Parameters
+    ----------
+    mats : MaterialsConfig
+        After :func:`srmyade.config.load_config` (``block`` and ``bond_law`` are the main
+        calibration's).
+
+    Returns
+    -------
+    (dict, list of str)
+        ``{rmax_over_D: {"source", "bond_tensile_mpa", "bond_shear_mpa"}}`` of the files that
+        apply, and notes naming the shipped ones that do not (another bond law or block
+        material than the config's, or the main calibration's resolution). Empty for
+        ``materials.profile: table3``.
+
+    Raises
+    ------
+    ConfigError
+        A file the config names is missing, is not a block calibration, has no
+        ``calibration.rmax_over_D``, or was made with another block material or bond law.
+    """
+    from srmyade.config import SHIPPED_BLOCK_BY_RESOLUTION, ConfigError, _read_yaml, calibration_file
+
+    if mats.profile != "calibrated":
+        return {}, []
+    given = mats.calibration_block_by_resolution
+    if given is None:
+        paths = [p for p in (calibration_file("block", None).parent / n for n in SHIPPED_BLOCK_BY_RESOLUTION)
+                 if p.is_file()]
+    else:
+        paths = [calibration_file("block", g) for g in given]
+    k_main, _ = calibrated_rmax_over_D(mats)
+    out, notes = {}, []
+    for path in paths:
+        cal = _read_yaml(path)
+        block, law = (cal or {}).get("block"), (cal or {}).get("bond_law")
+        k = ((cal or {}).get("calibration") or {}).get("rmax_over_D")
+        why = None
+        if not isinstance(block, dict) or k is None:
+            why = "not a block calibration with calibration.rmax_over_D"
+        elif any(abs(float(block.get(key, math.nan)) - float(getattr(mats.block, key))) > 1e-9
+                 for key in _SHARED_BLOCK_KEYS):
+            why = "made with another block material than the config's (only the bond strengths may differ)"
+        elif law is not None and any(law.get(key) != getattr(mats.bond_law, key) for key in law):
+            why = "made with another bond law than the config's"
+        elif k_main is not None and abs(float(k) - k_main) < 1e-9:
+            why = "at the main block calibration's resolution"
+        if why and given is not None:
+            raise ConfigError(f"materials.calibration_block_by_resolution: {path}: {why}; calibrate "
+                              f"at the class's resolution with the config's materials (`srmyade "
+                              f"calibrate block --config CFG` with calibrate_block.rmax_over_D)")
+        if why:
+            notes.append(f"block: {path.name} not applied ({why})")
+            continue
+        out[float(k)] = {"source": str(path) if given is not None else f"srmyade/presets/{path.name}",
+                         "bond_tensile_mpa": float(block["bond_tensile_mpa"]),
+                         "bond_shear_mpa": float(block["bond_shear_mpa"])}
+    return out, notes
 
 
 def _class_label(row: dict) -> str:
@@ -150,8 +241,8 @@ def _class_label(row: dict) -> str:
 
 
 def calibration_warnings(classes: list[dict], calibration_rmax: float | None,
-                         source: str | None = None) -> list[str]:
-    """Warnings naming the classes whose resolution is not the calibration's.
+                         source: str | None = None, by_resolution=()) -> list[str]:
+    """Warnings naming the classes whose resolution is not a calibration's.
 
     Parameters
     ----------
@@ -161,23 +252,29 @@ def calibration_warnings(classes: list[dict], calibration_rmax: float | None,
         ``rmax_over_D`` of the block calibration; None: no calibrated strength, no warning.
     source : str, optional
         The calibration file, named in the warning.
+    by_resolution : iterable of float
+        Resolutions with their own block calibration (:func:`resolution_calibrations`): their
+        classes are calibrated too.
 
     Returns
     -------
     list of str
         One warning for the coarser classes and one for the finer ones that hold blocks
-        (empty when every populated class is at the calibration's resolution).
+        (empty when every populated class is at a calibration's resolution).
     """
     if calibration_rmax is None:
         return []
+    known = [float(k) for k in by_resolution]
     out = []
     for word, sign in (("coarser", 1.0), ("finer", -1.0)):
         bad = [r for r in classes if r["n_blocks"]
-               and sign * (r["rmax_over_D"] - calibration_rmax) > 1e-9]
+               and sign * (r["rmax_over_D"] - calibration_rmax) > 1e-9
+               and not any(abs(r["rmax_over_D"] - k) <= 1e-9 for k in known)]
         if bad:
             out.append(
                 f"block_balls.resolution_by_size: classes {'; '.join(map(_class_label, bad))} are "
                 f"{word} than the block calibration (r_max = D/{1.0 / calibration_rmax:.3g}"
-                + (f", {source}" if source else "") + "): the bond strength of their "
-                f"{sum(r['n_blocks'] for r in bad)} blocks is not calibrated")
+                + (f", {source}" if source else "") + ") and have none of their own: the bond "
+                f"strength of their {sum(r['n_blocks'] for r in bad)} blocks is not calibrated "
+                f"(materials.calibration_block_by_resolution)")
     return out

@@ -128,6 +128,8 @@ materials:                  # Tables 3 and 4
                             # soil from srmyade/presets/calibrated_soil.yaml (calibrate soil; soil
                             # r 4.8-5.0 mm only, else Table 3's soil); table3 = the raw numbers
   calibration_block: null   # profile calibrated: block_calibration.yaml (null = shipped)
+  calibration_block_by_resolution: null  # block calibrations at the coarser r_max/D of
+                            # block_balls.resolution_by_size classes (null = shipped: D/15)
   calibration_soil: null    # profile calibrated: soil_calibration.yaml (null = shipped, if any)
   calibration_overrides: [] # filled at load: calibrated keys this config sets itself
   calibration_not_applied: [] # filled at load: shipped calibrations that do not hold here (why)
@@ -220,6 +222,7 @@ calibrate_block:            # srmyade calibrate block (Section 4.3.2, Fig. 15b-d
   entry: 0
   variant: intact           # its point-load UCS is matched to the shale's UCS (paper.block_ucs_mpa)
   seeds: [1, 2, 3]          # ball-model seeds averaged per evaluation
+  statistic: mean           # of UCS_eq over the seeds; median for coarse blocks (D/15)
   rmax_over_D: null         # null: block_balls.rmax_over_D (D/20)
   rate_m_s: 0.05
   max_strain: 0.3

@@ -16,9 +16,9 @@ import numpy as np
 
 from srmyade.config import Config, materials_profile_label, soil_calibration_note
 from srmyade.errors import InputError
-from srmyade.pack.resolution import calibrated_rmax_over_D, calibration_warnings
+from srmyade.pack.resolution import calibrated_rmax_over_D, resolution_calibrations, with_calibrations
 from srmyade.provenance import provenance, write_json
-from srmyade.run.materials import yade_materials
+from srmyade.run.materials import block_bond_classes, bond_classes_label, yade_materials
 from srmyade.yade_scripts import srm_contract as contract
 
 __all__ = ["export_dst", "export_ucs", "shear_velocity_from_inertial", "find_sample",
@@ -128,9 +128,18 @@ def resolution_policy(meta: dict | None, cfg: Config) -> dict | None:
     rec = (meta or {}).get("resolution_policy")
     if rec is None:
         return None
-    k_cal, source = calibrated_rmax_over_D(cfg.materials)
-    return dict(rec, calibration_rmax_over_D=k_cal,
-                warnings=calibration_warnings(rec["classes"], k_cal, source))
+    return with_calibrations(rec, *calibrated_rmax_over_D(cfg.materials),
+                             by_resolution=resolution_calibrations(cfg.materials)[0])
+
+
+def _run_materials(cfg: Config, policy: dict | None) -> tuple[dict, str]:
+    """The spec's ``materials`` (with ``block_bond_classes`` when a class of the sample's
+    resolution policy has its own block calibration) and what the materials label adds."""
+    mats = yade_materials(cfg.materials)
+    rows = block_bond_classes(policy, cfg.materials, resolution_calibrations(cfg.materials)[0])
+    if rows:
+        mats["block_bond_classes"] = rows
+    return mats, bond_classes_label(rows)
 
 
 def _warnings(policy: dict | None, extra: list[str]) -> list[str]:
@@ -215,7 +224,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     st["sample_seed"] = meta.get("seed") if meta else None  # `build --seed` may differ from cfg.seed
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
-    mats = yade_materials(cfg.materials)
+    mats, classes_label = _run_materials(cfg, st["resolution_policy"])
     rho = mats["soil"]["density"] if st["n_soil"] else mats["block"]["density"]
     v_from_i = shear_velocity_from_inertial(dst.inertial_number, height=st["sample_height"],
                                             diameter=st["d_mean"], density=rho, normal_stress_pa=sigma)
@@ -231,7 +240,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
         "spec_version": SPEC_VERSION, "test": "dst", "variant": variant,
         "normal_stress_kpa": float(normal_stress_kpa), "normal_stress_pa": sigma,
         "sample": "sample.npz", "materials": mats,
-        "materials_profile": materials_profile_label(cfg.materials)
+        "materials_profile": materials_profile_label(cfg.materials) + classes_label
         + (f"; warning: {soil_note}" if soil_note else ""),
         "box": {"ring_segments": dst.ring_segments},
         "numerics": {
@@ -316,10 +325,11 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     _copy_sample(sample, out)
     dst = cfg.dst
     policy = resolution_policy(_sample_meta(sample), cfg)
+    mats, classes_label = _run_materials(cfg, policy)
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
-        "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials),
-        "materials": yade_materials(cfg.materials),
+        "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials) + classes_label,
+        "materials": mats,
         "numerics": {"timestep_safety": dst.timestep_safety, "damping": cfg.materials.block.damping,
                      "gravity": 0.0, "rate": rate_m_s, "max_strain": max_strain,
                      "record_interval_steps": 50, "crack_interval_steps": dst.crack_interval_steps,

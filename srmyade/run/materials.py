@@ -27,8 +27,9 @@ import math
 
 from srmyade.config import Material, MaterialsConfig
 
-__all__ = ["young_from_pfc", "cohesion_from_pfc", "yade_material", "yade_materials",
-           "pfc_linear_kn", "yade_kn", "bond_force_limits", "ALPHA_KR", "BOND_RADIUS_MULTIPLIER"]
+__all__ = ["young_from_pfc", "cohesion_from_pfc", "yade_material", "yade_materials", "block_bond_classes",
+           "bond_classes_label", "pfc_linear_kn", "yade_kn", "bond_force_limits", "ALPHA_KR",
+           "BOND_RADIUS_MULTIPLIER"]
 
 ALPHA_KR = 0.25  # YADE kr = alphaKr ks R1 R2 equals PFC's kr = ks R_bar^2 for equal balls
 BOND_RADIUS_MULTIPLIER = 1.0  # PFC parallel-bond radius multiplier lambda (default 1)
@@ -117,3 +118,51 @@ def yade_materials(mats: MaterialsConfig) -> dict:
                      "radius_multiplier": float(law.radius_multiplier),
                      "pair_stiffness": str(law.pair_stiffness)},
     }
+
+
+def block_bond_classes(policy: dict | None, mats: MaterialsConfig, by_resolution: dict) -> list[dict]:
+    """``spec["materials"]["block_bond_classes"]``: the size classes of a sample's resolution
+    policy that take the bond strengths of their own block calibration.
+
+    Parameters
+    ----------
+    policy : dict or None
+        The sample's ``resolution_policy`` record after
+        :func:`srmyade.pack.resolution.with_calibrations` (each class's ``bond_calibration``).
+    mats : MaterialsConfig
+        For the bond radius multiplier (PFC's lambda).
+    by_resolution : dict
+        :func:`srmyade.pack.resolution.resolution_calibrations` ``[0]``.
+
+    Returns
+    -------
+    list of dict
+        Rows of ``srm_contract.BOND_CLASS_KEYS`` (cohesions in YADE's Pa), one per class at a
+        resolution of ``by_resolution``; empty for a uniform policy or without calibrations.
+    """
+    lam = mats.bond_law.radius_multiplier
+    rows = []
+    for r in (policy or {}).get("classes") or []:
+        cal = next((v for k, v in by_resolution.items() if abs(float(r["rmax_over_D"]) - k) <= 1e-9), None)
+        if cal is None or r.get("bond_calibration") != cal["source"]:
+            continue
+        rows.append({"D_min_mm": float(r["D_min_mm"]),
+                     "D_max_mm": None if r["D_max_mm"] is None else float(r["D_max_mm"]),
+                     "rmax_over_D": float(r["rmax_over_D"]),
+                     "normal_cohesion": cohesion_from_pfc(cal["bond_tensile_mpa"] * 1e6, lam),
+                     "shear_cohesion": cohesion_from_pfc(cal["bond_shear_mpa"] * 1e6, lam),
+                     "bond_tensile_mpa": cal["bond_tensile_mpa"], "bond_shear_mpa": cal["bond_shear_mpa"],
+                     "source": cal["source"]})
+    return rows
+
+
+def bond_classes_label(rows: list[dict]) -> str:
+    """What the materials label adds for :func:`block_bond_classes` rows: ``; blocks 0 < D <= 30
+    mm (D/10): bond strengths of FILE`` per row (empty without rows)."""
+    out = ""
+    for r in rows:
+        rng = (f"D > {r['D_min_mm']:g} mm" if r["D_max_mm"] is None
+               else f"{r['D_min_mm']:g} < D <= {r['D_max_mm']:g} mm")
+        out += (f"; blocks {rng} (D/{1.0 / r['rmax_over_D']:.3g}): bond strengths "
+                f"{r['bond_tensile_mpa']:.4g} / {r['bond_shear_mpa']:.4g} MPa of {r['source']}")
+    return out
