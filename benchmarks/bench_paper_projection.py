@@ -13,7 +13,7 @@ Run::
 
     python benchmarks/bench_paper_projection.py --generated DIR [--per-class 30] [--jobs 2]
         [--inertial-numbers 1e-3 4e-3] [--factors 1 2] [--workers 16 64 128 256]
-        [--soil-protocols compacted loose] [--normal-stress-kpa 100]
+        [--soil-protocols compacted loose] [--normal-stress-kpa 100] [--policies NAME ...]
 
 ``--soil-protocols`` sets the consolidation time (``compacted``: the paper preset's protocol,
 measured on the 280 x 200 mm compacted sample; ``loose``: the 0.6 s/m of a loose or unknown one).
@@ -44,6 +44,9 @@ POLICIES = {
     "uniform D/20 (paper)": None,
     "D <= 20 mm at D/10": [{"d_max_mm": 20.0, "rmax_over_D": 0.1}],
     "D <= 40 mm at D/10": [{"d_max_mm": 40.0, "rmax_over_D": 0.1}],
+    # D/15 is the coarsest resolution with a block calibration (presets/calibrated_block_d15.yaml)
+    "D <= 20 mm at D/15": [{"d_max_mm": 20.0, "rmax_over_D": 1.0 / 15}],
+    "D <= 40 mm at D/15": [{"d_max_mm": 40.0, "rmax_over_D": 1.0 / 15}],
 }
 
 
@@ -62,6 +65,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, nargs="+", default=[16, 64, 128, 256])
     ap.add_argument("--soil-protocols", nargs="+", choices=["compacted", "loose"], default=["compacted"])
     ap.add_argument("--normal-stress-kpa", type=float, default=100.0)
+    ap.add_argument("--policies", nargs="+", choices=list(POLICIES), default=list(POLICIES),
+                    help="policies to project (default: all)")
     a = ap.parse_args()
     if not a.normal_stress_kpa > 0:
         ap.error(f"--normal-stress-kpa must be > 0, got {a.normal_stress_kpa}")
@@ -70,7 +75,8 @@ def main() -> None:
     counts = [int(g.count) for g in paper.generation.gradation]
     d_min = np.array([g.d_min_mm for g in paper.generation.gradation])
     policy_rows, proj_rows = [], []
-    for name, classes in POLICIES.items():
+    for name in a.policies:
+        classes = POLICIES[name]
         bb = load_config("paper", overrides={"block_balls": {"resolution_by_size": classes,
                                                              "jobs": a.jobs}}).block_balls
         t0 = time.perf_counter()

@@ -843,7 +843,12 @@ def load_config(source: str | Path | dict | None = None, *, preset: str | None =
         f"materials.{sec}.{k}" for layer in layers for sec, keys in applied
         for k in ((layer.get("materials") or {}).get(sec) or {}) if k in keys)
     data["materials"]["calibration_not_applied"] = list(notes)
-    return _build(Config, data)
+    cfg = _build(Config, data)
+    if cfg.materials.profile == "calibrated" and cfg.materials.calibration_block_by_resolution:
+        from srmyade.pack.resolution import resolution_calibrations
+
+        resolution_calibrations(cfg.materials)  # a bad file named at load, not after a build
+    return cfg
 
 
 SHIPPED_CALIBRATION = {"block": "calibrated_block.yaml", "soil": "calibrated_soil.yaml"}

@@ -266,6 +266,35 @@ def test_resolution_calibrations_check_their_files(tmp_path):
     got, _ = resolution_calibrations(load_config("paper", overrides={
         "materials": {"calibration_block_by_resolution": [ok]}}).materials)
     assert list(got) == [0.1] and got[0.1]["bond_shear_mpa"] == 5.0
+    # a second file at the same resolution, and a bad file named when the config loads
+    with pytest.raises(ConfigError, match="a second file at r_max = D/10"):
+        load_config("paper", overrides={"materials": {"calibration_block_by_resolution": [
+            ok, _calibration_at(tmp_path, 0.1, 6.0, "again.yaml")]}})
+    with pytest.raises(ConfigError, match=r"materials\.calibration_block_by_resolution: '.*nope\.yaml': no such file"):
+        load_config("paper", overrides={"materials": {
+            "calibration_block_by_resolution": [str(tmp_path / "nope.yaml")]}})
+
+
+def test_shipped_per_resolution_files_only_go_with_the_shipped_main_calibration(tmp_path, caplog):
+    """Another main calibration, or bond strengths set by the config, would mix with the shipped
+    D/15 strengths: the shipped files are then not applied, and the export says so."""
+    main = _calibration_at(tmp_path, 0.05, 2.0, "main.yaml")
+    for over in ({"calibration_block": main}, {"block": {"bond_tensile_mpa": 2.0, "bond_shear_mpa": 2.0}}):
+        got, notes = resolution_calibrations(load_config("paper", overrides={"materials": over}).materials)
+        assert got == {} and len(notes) == 1 and "calibrated_block_d15.yaml not applied" in notes[0]
+    sdir, _ = _sample_with_policy(tmp_path, [{"d_max_mm": 25.0, "rmax_over_D": 1 / 15}])
+    cfg = load_config("paper", overrides={"materials": {"calibration_block": main}})
+    spec = json.loads((export_dst(sdir, tmp_path / "r", variant="fractured", normal_stress_kpa=100,
+                                  cfg=cfg) / "spec.json").read_text())
+    assert "block_bond_classes" not in spec["materials"]
+    assert any("calibrated_block_d15.yaml not applied" in w for w in spec["warnings"])
+    assert any("not calibrated" in w for w in spec["warnings"])
+    # with the shipped main calibration the D/15 class takes the shipped D/15 strengths
+    spec = json.loads((export_dst(sdir, tmp_path / "s", variant="fractured", normal_stress_kpa=100,
+                                  cfg=load_config("paper")) / "spec.json").read_text())
+    (row,) = spec["materials"]["block_bond_classes"]
+    assert row["source"] == "srmyade/presets/calibrated_block_d15.yaml" and row["bond_tensile_mpa"] > 3.0
+    assert not any("resolution_by_size" in w for w in spec.get("warnings", []))
 
 
 def test_spec_without_a_record_says_null(tmp_path):
@@ -373,31 +402,47 @@ def test_build_writes_the_policy_to_sample_json(tmp_path):
 
 
 @pytest.mark.yade
-def test_a_class_strength_reaches_the_bonds_in_yade(tmp_path):
-    """The same block crushed with its bond strength set by its size class and set directly on
-    the block material gives the same run to the last digit; the main strength does not."""
-    from srmyade.run import run_ucs
+@pytest.mark.parametrize("test", ["ucs", "dst"])
+def test_a_class_strength_reaches_the_bonds_in_yade(tmp_path, test):
+    """The same block crushed (``ucs``, intact) or sheared in soil (``dst``, fractured) with its
+    bond strength set by its size class and set directly on the block material gives the same
+    run to the last digit; the main strength does not."""
+    from srmyade.run import run_dst, run_ucs
 
     sdir = tmp_path / "s"
     make_test_sample(sdir, diameter=0.06, height=0.04, blocks=[((0.0, 0.0, 0.02), 0.012)],
-                     block_ball_radius=0.002, seed=2)
+                     block_ball_radius=0.002, fracture=test == "dst", seed=2)
     with np.load(sdir / "sample.npz") as d:
         arrays = dict(d)
     assert float(arrays["block_size_mm"][0]) <= 25.0
     (sdir / "sample.json").write_text(json.dumps({"resolution_policy": policy_record(_bb(COARSE), arrays)}))
-    cal = _calibration_at(tmp_path, 0.1, 0.3)
-    common = {"variant": "intact", "rate_m_s": 0.1, "max_strain": 0.1, "threads": 1, "show_progress": False}
+    strength = 0.3 if test == "ucs" else 0.1
+    cal = _calibration_at(tmp_path, 0.1, strength)
     runs = {}
     for name, mats in (("class", {"calibration_block_by_resolution": [cal]}),
                        ("direct", {"calibration_block_by_resolution": [],
-                                   "block": {"bond_tensile_mpa": 0.3, "bond_shear_mpa": 0.3}}),
+                                   "block": {"bond_tensile_mpa": strength, "bond_shear_mpa": strength}}),
                        ("main", {"calibration_block_by_resolution": []})):
-        run_dir, summ = run_ucs(sdir, tmp_path / name, cfg=load_config("paper", overrides={"materials": mats}),
-                                **common)
+        over = {"materials": mats}
+        if test == "ucs":
+            run_dir, summ = run_ucs(sdir, tmp_path / name, cfg=load_config("paper", overrides=over),
+                                    variant="intact", rate_m_s=0.1, max_strain=0.1, threads=1,
+                                    show_progress=False)
+            curve = "force_displacement.csv"
+        else:
+            over["dst"] = {"record_interval_mm": 0.1, "shear_strain": 0.02, "consolidation_unbalanced": 0.05}
+            run_dir, summ = run_dst(sdir, tmp_path / name, cfg=load_config("paper", overrides=over),
+                                    variant="fractured", normal_stress_kpa=200.0, threads=1,
+                                    show_progress=False)
+            curve = "timeseries.csv"
         assert summ["status"] == "ok"
-        runs[name] = (summ, (run_dir / "force_displacement.csv").read_text())
-    (c, c_fd), (d, d_fd), (m, _) = runs["class"], runs["direct"], runs["main"]
-    assert c["peak_force_kn"] == d["peak_force_kn"] and c_fd == d_fd
+        runs[name] = (summ, (run_dir / curve).read_text())
+    (c, c_curve), (d, d_curve), (m, _) = runs["class"], runs["direct"], runs["main"]
+    assert c_curve == d_curve
     assert (c["cracks_tensile"], c["cracks_shear"]) == (d["cracks_tensile"], d["cracks_shear"])
     assert c["cracks_tensile"] + c["cracks_shear"] > 0
-    assert m["peak_force_kn"] > 2 * c["peak_force_kn"]  # 3.77 MPa bonds against 0.3 MPa
+    if test == "ucs":
+        assert c["peak_force_kn"] == d["peak_force_kn"]
+        assert m["peak_force_kn"] > 2 * c["peak_force_kn"]  # 3.77 MPa bonds against 0.3 MPa
+    else:  # 0.1 MPa bonds crack in the shear; the calibrated 3.77 MPa ones far less
+        assert m["cracks_tensile"] + m["cracks_shear"] < 0.5 * (c["cracks_tensile"] + c["cracks_shear"])

@@ -165,6 +165,13 @@ def check_spec(spec: dict) -> dict:
         raise SpecError("spec.json spec_version = %r, these scripts read %d: re-export the run "
                         "directory" % (spec.get("spec_version"), SPEC_VERSION))
     _check_keys("", spec, SCHEMAS[spec["test"]])
+    rows = spec["materials"].get("block_bond_classes")
+    if rows is not None:
+        if not isinstance(rows, list):
+            raise SpecError("spec.json materials.block_bond_classes must be a list; re-export the run "
+                            "directory")
+        for i, row in enumerate(rows):
+            _check_keys("materials.block_bond_classes[%d]" % i, row, BOND_CLASS_KEYS)
     if spec["test"] != "balance" and spec["variant"] not in VARIANTS:
         raise SpecError("spec.json variant = %r: must be one of %s"
                         % (spec["variant"], ", ".join(VARIANTS)))

@@ -261,18 +261,19 @@ def calibrate_block(cfg: Config, out_dir: str | Path, *, mesh: str | Path | None
 
     stat = np.median if cb.statistic == "median" else np.mean
 
-    def mean_ucs(strength: float) -> float:
+    def seed_ucs(strength: float) -> float:
+        """UCS_eq of a bond strength over the seeds: their mean, or median (``statistic``)."""
         rows = [bench.test(strength, s, k, cb.variant, rate, "search") for s in seeds]
         return float(stat([float(r["ucs_eq_mpa"]) for r in rows]))
 
     prior = sorted({float(r["bond_strength_mpa"]) for r in bench.done.values()
                     if r.get("purpose") == "search" and float(r["rmax_over_D"]) == k})
-    history = [(x, mean_ucs(x)) for x in prior
+    history = [(x, seed_ucs(x)) for x in prior
                if all(_key({"bond_strength_mpa": x, "seed": s, "rmax_over_D": k, "variant": cb.variant,
                             "rate_m_s": rate}) in bench.done for s in seeds)]
     lo, hi = (float(v) for v in cb.strength_range_mpa)
     x0 = cfg.materials.block.bond_tensile_mpa
-    res = find_strength(mean_ucs, target, x0, bounds=(lo, hi), tolerance=cb.search_tolerance,
+    res = find_strength(seed_ucs, target, x0, bounds=(lo, hi), tolerance=cb.search_tolerance,
                         max_evaluations=budget, history=history)
     err = res.y / target - 1.0
     seed_rows = [bench.test(res.x, s, k, cb.variant, rate, "search") for s in seeds]

@@ -140,8 +140,12 @@ def with_calibrations(rec: dict, calibration_rmax: float | None, source: str | N
             else:
                 src = next((v["source"] for kk, v in extra.items() if abs(k - kk) <= 1e-9), None)
         classes.append(dict(r, bond_calibration=src))
-    return dict(rec, calibration_rmax_over_D=calibration_rmax, classes=classes,
-                warnings=calibration_warnings(classes, calibration_rmax, source, extra))
+    warnings = calibration_warnings(classes, calibration_rmax, source, extra)
+    if calibration_rmax is None and extra:
+        warnings.append("materials.calibration_block_by_resolution: the main block calibration "
+                        f"({source or 'none'}) records no calibration.rmax_over_D, so no class is "
+                        "known to be at its resolution; the per-resolution files are not applied")
+    return dict(rec, calibration_rmax_over_D=calibration_rmax, classes=classes, warnings=warnings)
 
 
 def calibrated_rmax_over_D(mats) -> tuple[float | None, str | None]:
@@ -186,8 +190,9 @@ def resolution_calibrations(mats) -> tuple[dict[float, dict], list[str]]:
     (dict, list of str)
         ``{rmax_over_D: {"source", "bond_tensile_mpa", "bond_shear_mpa"}}`` of the files that
         apply, and notes naming the shipped ones that do not (another bond law or block
-        material than the config's, or the main calibration's resolution). Empty for
-        ``materials.profile: table3``.
+        material than the config's, the main calibration's resolution, or a main calibration
+        that is not the shipped one: another ``calibration_block`` file or bond strengths the
+        config sets). Empty for ``materials.profile: table3``.
 
     Raises
     ------
@@ -200,11 +205,27 @@ def resolution_calibrations(mats) -> tuple[dict[float, dict], list[str]]:
     if mats.profile != "calibrated":
         return {}, []
     given = mats.calibration_block_by_resolution
+    key = "materials.calibration_block_by_resolution"
     if given is None:
         paths = [p for p in (calibration_file("block", None).parent / n for n in SHIPPED_BLOCK_BY_RESOLUTION)
                  if p.is_file()]
+        # the shipped files belong with the shipped main calibration: not with another main file
+        # or with bond strengths the config sets itself (they would mix two calibrations)
+        why = ("materials.calibration_block names another main calibration" if mats.calibration_block
+               else "the config sets the block bond strengths itself" if any(
+                   o.startswith("materials.block.bond_") for o in mats.calibration_overrides) else None)
+        if why and paths:
+            return {}, [f"block: {', '.join(p.name for p in paths)} not applied ({why}; list the "
+                        f"files for the coarse classes in {key})"]
     else:
-        paths = [calibration_file("block", g) for g in given]
+        paths = []
+        for g in given:
+            p = Path(g).expanduser()
+            if not p.is_file():
+                raise ConfigError(f"{key}: {g!r}: no such file; run `srmyade calibrate block --config "
+                                  f"CFG --out DIR` with calibrate_block.rmax_over_D and give "
+                                  f"DIR/block_calibration.yaml")
+            paths.append(p)
     k_main, _ = calibrated_rmax_over_D(mats)
     out, notes = {}, []
     for path in paths:
@@ -221,8 +242,10 @@ def resolution_calibrations(mats) -> tuple[dict[float, dict], list[str]]:
             why = "made with another bond law than the config's"
         elif k_main is not None and abs(float(k) - k_main) < 1e-9:
             why = "at the main block calibration's resolution"
+        elif any(abs(float(k) - kk) < 1e-9 for kk in out):
+            why = f"a second file at r_max = D/{1.0 / float(k):.3g} ({out[float(k)]['source']} is the first)"
         if why and given is not None:
-            raise ConfigError(f"materials.calibration_block_by_resolution: {path}: {why}; calibrate "
+            raise ConfigError(f"{key}: {path}: {why}; calibrate "
                               f"at the class's resolution with the config's materials (`srmyade "
                               f"calibrate block --config CFG` with calibrate_block.rmax_over_D)")
         if why:

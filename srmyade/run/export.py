@@ -132,14 +132,17 @@ def resolution_policy(meta: dict | None, cfg: Config) -> dict | None:
                              by_resolution=resolution_calibrations(cfg.materials)[0])
 
 
-def _run_materials(cfg: Config, policy: dict | None) -> tuple[dict, str]:
+def _run_materials(cfg: Config, policy: dict | None) -> tuple[dict, str, list[str]]:
     """The spec's ``materials`` (with ``block_bond_classes`` when a class of the sample's
-    resolution policy has its own block calibration) and what the materials label adds."""
+    resolution policy has its own block calibration), what the materials label adds, and the
+    warnings of per-resolution calibrations not applied (for a sample with size classes)."""
     mats = yade_materials(cfg.materials)
-    rows = block_bond_classes(policy, cfg.materials, resolution_calibrations(cfg.materials)[0])
+    by_res, notes = resolution_calibrations(cfg.materials)
+    rows = block_bond_classes(policy, cfg.materials, by_res)
     if rows:
         mats["block_bond_classes"] = rows
-    return mats, bond_classes_label(rows)
+    coarse = bool(policy) and not policy.get("uniform", True)
+    return mats, bond_classes_label(rows), [f"materials: {n}" for n in notes] if coarse else []
 
 
 def _warnings(policy: dict | None, extra: list[str]) -> list[str]:
@@ -224,7 +227,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     st["sample_seed"] = meta.get("seed") if meta else None  # `build --seed` may differ from cfg.seed
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
-    mats, classes_label = _run_materials(cfg, st["resolution_policy"])
+    mats, classes_label, class_notes = _run_materials(cfg, st["resolution_policy"])
     rho = mats["soil"]["density"] if st["n_soil"] else mats["block"]["density"]
     v_from_i = shear_velocity_from_inertial(dst.inertial_number, height=st["sample_height"],
                                             diameter=st["d_mean"], density=rho, normal_stress_pa=sigma)
@@ -275,7 +278,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     warnings = _warnings(st["resolution_policy"], ([
         f"materials have different dampings {sorted(dampings)}; YADE's NewtonIntegrator has "
         f"one: using {max(dampings)}"] if len(dampings) > 1 else [])
-        + ([f"materials: {soil_note}"] if soil_note else []))
+        + ([f"materials: {soil_note}"] if soil_note else []) + class_notes)
     if warnings:
         spec["warnings"] = warnings
     contract.check_spec(spec)
@@ -325,7 +328,7 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     _copy_sample(sample, out)
     dst = cfg.dst
     policy = resolution_policy(_sample_meta(sample), cfg)
-    mats, classes_label = _run_materials(cfg, policy)
+    mats, classes_label, class_notes = _run_materials(cfg, policy)
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
         "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials) + classes_label,
@@ -338,7 +341,7 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
         "threads": threads or dst.threads,
         "provenance": provenance(cfg, sample=str(sample.resolve()), resolution_policy=policy),
     }
-    warnings = _warnings(policy, [])
+    warnings = _warnings(policy, class_notes)
     if warnings:
         spec["warnings"] = warnings
     contract.check_spec(spec)
