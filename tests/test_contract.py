@@ -88,6 +88,23 @@ def test_missing_and_unknown_keys_are_named(sample_dir, tmp_path):
         contract.check_spec(dict(spec, variant="glass"))
     with pytest.raises(contract.SpecError, match="must be > 0"):
         contract.check_spec(dict(spec, normal_stress_pa=0.0))
+    # the optional bond-strength classes: every row's keys
+    row = {k: 1.0 for k in contract.BOND_CLASS_KEYS}
+    good = json.loads(json.dumps(spec))
+    good["materials"]["block_bond_classes"] = [row]
+    assert contract.check_spec(good) is good
+    good["materials"]["block_bond_classes"] = [dict(row, source=None, extra=1)]
+    with pytest.raises(contract.SpecError, match=r"materials.block_bond_classes\[0\]: unknown extra"):
+        contract.check_spec(good)
+    good["materials"]["block_bond_classes"] = row
+    with pytest.raises(contract.SpecError, match="block_bond_classes must be a list"):
+        contract.check_spec(good)
+
+
+def test_a_balance_spec_has_no_materials_section():
+    spec = {k: 1 for k in contract.BALANCE_SPEC}
+    spec.update(test="balance", spec_version=contract.SPEC_VERSION)
+    assert contract.check_spec(spec) is spec
 
 
 def _arrays():

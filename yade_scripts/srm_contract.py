@@ -165,7 +165,7 @@ def check_spec(spec: dict) -> dict:
         raise SpecError("spec.json spec_version = %r, these scripts read %d: re-export the run "
                         "directory" % (spec.get("spec_version"), SPEC_VERSION))
     _check_keys("", spec, SCHEMAS[spec["test"]])
-    rows = spec["materials"].get("block_bond_classes")
+    rows = (spec.get("materials") or {}).get("block_bond_classes")  # dst and ucs specs only
     if rows is not None:
         if not isinstance(rows, list):
             raise SpecError("spec.json materials.block_bond_classes must be a list; re-export the run "
