@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 __all__ = ["class_bounds_mm", "block_class_index", "block_rmax_over_D", "policy_record", "calibrated_rmax_over_D",
-           "resolution_calibrations", "calibration_warnings", "with_calibrations"]
+           "resolution_calibrations", "calibration_warnings", "with_calibrations", "class_range_label"]
 
 # the block keys a calibration at another resolution must share with the main one: only the
 # bond strengths may differ (one YADE block material, one contact law)
@@ -135,10 +135,10 @@ def with_calibrations(rec: dict, calibration_rmax: float | None, source: str | N
         k = float(r["rmax_over_D"])
         src = None
         if calibration_rmax is not None:
-            if abs(k - calibration_rmax) <= 1e-9:
+            if _same_resolution(k, calibration_rmax):
                 src = source
             else:
-                src = next((v["source"] for kk, v in extra.items() if abs(k - kk) <= 1e-9), None)
+                src = (extra.get(_resolution_in(k, extra)) or {}).get("source")
         classes.append(dict(r, bond_calibration=src))
     warnings = calibration_warnings(classes, calibration_rmax, source, extra)
     if calibration_rmax is None and extra:
@@ -240,10 +240,10 @@ def resolution_calibrations(mats) -> tuple[dict[float, dict], list[str]]:
             why = "made with another block material than the config's (only the bond strengths may differ)"
         elif law is not None and any(law.get(key) != getattr(mats.bond_law, key) for key in law):
             why = "made with another bond law than the config's"
-        elif k_main is not None and abs(float(k) - k_main) < 1e-9:
+        elif k_main is not None and _same_resolution(float(k), k_main):
             why = "at the main block calibration's resolution"
-        elif any(abs(float(k) - kk) < 1e-9 for kk in out):
-            why = f"a second file at r_max = D/{1.0 / float(k):.3g} ({out[float(k)]['source']} is the first)"
+        elif (first := _resolution_in(float(k), out)) is not None:
+            why = f"a second file at r_max = D/{1.0 / float(k):.3g} ({out[first]['source']} is the first)"
         if why and given is not None:
             raise ConfigError(f"{key}: {path}: {why}; calibrate "
                               f"at the class's resolution with the config's materials (`srmyade "
@@ -257,10 +257,24 @@ def resolution_calibrations(mats) -> tuple[dict[float, dict], list[str]]:
     return out, notes
 
 
-def _class_label(row: dict) -> str:
+def _same_resolution(a: float, b: float) -> bool:
+    """Whether two ``rmax_over_D`` are the same resolution (to 1e-9: 1/15 written as a float)."""
+    return abs(float(a) - float(b)) <= 1e-9
+
+
+def _resolution_in(k: float, resolutions) -> float | None:
+    """The key of ``resolutions`` (``rmax_over_D`` values) that is ``k``'s resolution, or None."""
+    return next((kk for kk in resolutions if _same_resolution(k, kk)), None)
+
+
+def class_range_label(row: dict) -> str:
+    """``0 < D <= 30 mm`` or ``D > 30 mm`` for a class row (``D_min_mm``, ``D_max_mm``)."""
     hi = row["D_max_mm"]
-    rng = f"D > {row['D_min_mm']:g} mm" if hi is None else f"{row['D_min_mm']:g} < D <= {hi:g} mm"
-    return f"{rng} (r_max = D/{1.0 / row['rmax_over_D']:.3g})"
+    return f"D > {row['D_min_mm']:g} mm" if hi is None else f"{row['D_min_mm']:g} < D <= {hi:g} mm"
+
+
+def _class_label(row: dict) -> str:
+    return f"{class_range_label(row)} (r_max = D/{1.0 / row['rmax_over_D']:.3g})"
 
 
 def calibration_warnings(classes: list[dict], calibration_rmax: float | None,
@@ -292,7 +306,7 @@ def calibration_warnings(classes: list[dict], calibration_rmax: float | None,
     for word, sign in (("coarser", 1.0), ("finer", -1.0)):
         bad = [r for r in classes if r["n_blocks"]
                and sign * (r["rmax_over_D"] - calibration_rmax) > 1e-9
-               and not any(abs(r["rmax_over_D"] - k) <= 1e-9 for k in known)]
+               and _resolution_in(r["rmax_over_D"], known) is None]
         if bad:
             out.append(
                 f"block_balls.resolution_by_size: classes {'; '.join(map(_class_label, bad))} are "

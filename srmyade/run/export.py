@@ -121,28 +121,31 @@ def sample_state(meta: dict | None) -> dict | None:
     return out
 
 
-def resolution_policy(meta: dict | None, cfg: Config) -> dict | None:
+def resolution_policy(meta: dict | None, cfg: Config, by_resolution: dict) -> dict | None:
     """The sample's block resolution policy (``sample.json["resolution_policy"]``, docs/pack.md
-    §1), its calibration warnings redone for the materials of ``cfg``; None when the sample.json
-    is missing or has no record (a build before issue 18: uniform ``rmax_over_D``)."""
+    §1), its calibration fields redone for the materials of ``cfg`` and the per-resolution
+    calibrations ``by_resolution`` (:func:`srmyade.pack.resolution.resolution_calibrations`);
+    None when the sample.json is missing or has no record (a build before issue 18: uniform
+    ``rmax_over_D``)."""
     rec = (meta or {}).get("resolution_policy")
     if rec is None:
         return None
-    return with_calibrations(rec, *calibrated_rmax_over_D(cfg.materials),
-                             by_resolution=resolution_calibrations(cfg.materials)[0])
+    return with_calibrations(rec, *calibrated_rmax_over_D(cfg.materials), by_resolution=by_resolution)
 
 
-def _run_materials(cfg: Config, policy: dict | None) -> tuple[dict, str, list[str]]:
-    """The spec's ``materials`` (with ``block_bond_classes`` when a class of the sample's
-    resolution policy has its own block calibration), what the materials label adds, and the
-    warnings of per-resolution calibrations not applied (for a sample with size classes)."""
-    mats = yade_materials(cfg.materials)
+def _policy_and_materials(meta: dict | None, cfg: Config) -> tuple[dict | None, dict, str, list[str]]:
+    """The sample's resolution policy (:func:`resolution_policy`), the spec's ``materials`` (with
+    ``block_bond_classes`` when a class of that policy has its own block calibration), what the
+    materials label adds, and the warnings of per-resolution calibrations not applied (for a
+    sample with size classes); the calibration files are read once."""
     by_res, notes = resolution_calibrations(cfg.materials)
+    policy = resolution_policy(meta, cfg, by_res)
+    mats = yade_materials(cfg.materials)
     rows = block_bond_classes(policy, cfg.materials, by_res)
     if rows:
         mats["block_bond_classes"] = rows
     coarse = bool(policy) and not policy.get("uniform", True)
-    return mats, bond_classes_label(rows), [f"materials: {n}" for n in notes] if coarse else []
+    return policy, mats, bond_classes_label(rows), [f"materials: {n}" for n in notes] if coarse else []
 
 
 def _warnings(policy: dict | None, extra: list[str]) -> list[str]:
@@ -223,11 +226,10 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     st = _sample_stats(balls, n_blocks)
     meta = _sample_meta(sample)
     st["sample_state"] = sample_state(meta)
-    st["resolution_policy"] = resolution_policy(meta, cfg)
+    st["resolution_policy"], mats, classes_label, class_notes = _policy_and_materials(meta, cfg)
     st["sample_seed"] = meta.get("seed") if meta else None  # `build --seed` may differ from cfg.seed
     dst = cfg.dst
     sigma = float(normal_stress_kpa) * 1e3
-    mats, classes_label, class_notes = _run_materials(cfg, st["resolution_policy"])
     rho = mats["soil"]["density"] if st["n_soil"] else mats["block"]["density"]
     v_from_i = shear_velocity_from_inertial(dst.inertial_number, height=st["sample_height"],
                                             diameter=st["d_mean"], density=rho, normal_stress_pa=sigma)
@@ -327,8 +329,7 @@ def export_ucs(sample_dir: str | Path, out_dir: str | Path, *, cfg: Config, bloc
     _copy_scripts(out, SCRIPTS["ucs"])
     _copy_sample(sample, out)
     dst = cfg.dst
-    policy = resolution_policy(_sample_meta(sample), cfg)
-    mats, classes_label, class_notes = _run_materials(cfg, policy)
+    policy, mats, classes_label, class_notes = _policy_and_materials(_sample_meta(sample), cfg)
     spec = {
         "spec_version": SPEC_VERSION, "test": "ucs", "variant": variant, "block": int(block),
         "sample": "sample.npz", "materials_profile": materials_profile_label(cfg.materials) + classes_label,

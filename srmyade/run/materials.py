@@ -141,10 +141,11 @@ def block_bond_classes(policy: dict | None, mats: MaterialsConfig, by_resolution
         resolution of ``by_resolution``; empty for a uniform policy or without calibrations.
     """
     lam = mats.bond_law.radius_multiplier
+    by_source = {v["source"]: v for v in by_resolution.values()}
     rows = []
     for r in (policy or {}).get("classes") or []:
-        cal = next((v for k, v in by_resolution.items() if abs(float(r["rmax_over_D"]) - k) <= 1e-9), None)
-        if cal is None or r.get("bond_calibration") != cal["source"]:
+        cal = by_source.get(r.get("bond_calibration"))  # set by with_calibrations at the class's resolution
+        if cal is None:
             continue
         rows.append({"D_min_mm": float(r["D_min_mm"]),
                      "D_max_mm": None if r["D_max_mm"] is None else float(r["D_max_mm"]),
@@ -159,10 +160,8 @@ def block_bond_classes(policy: dict | None, mats: MaterialsConfig, by_resolution
 def bond_classes_label(rows: list[dict]) -> str:
     """What the materials label adds for :func:`block_bond_classes` rows: ``; blocks 0 < D <= 30
     mm (D/10): bond strengths of FILE`` per row (empty without rows)."""
-    out = ""
-    for r in rows:
-        rng = (f"D > {r['D_min_mm']:g} mm" if r["D_max_mm"] is None
-               else f"{r['D_min_mm']:g} < D <= {r['D_max_mm']:g} mm")
-        out += (f"; blocks {rng} (D/{1.0 / r['rmax_over_D']:.3g}): bond strengths "
-                f"{r['bond_tensile_mpa']:.4g} / {r['bond_shear_mpa']:.4g} MPa of {r['source']}")
-    return out
+    from srmyade.pack.resolution import class_range_label
+
+    return "".join(f"; blocks {class_range_label(r)} (D/{1.0 / r['rmax_over_D']:.3g}): bond strengths "
+                   f"{r['bond_tensile_mpa']:.4g} / {r['bond_shear_mpa']:.4g} MPa of {r['source']}"
+                   for r in rows)
