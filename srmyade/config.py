@@ -276,6 +276,11 @@ class SampleConfig:
                                        doc="balancing time step / P-wave critical time step")
     balance_rest_displacement: float = f(1e-3, lo=0, lo_open=True,
                                          doc="at rest when no ball moved more than this x r_min")
+    balance_skip_buried: bool = f(True, doc="leave the block balls buried inside their block out of the "
+                                            "YADE balancing (rigid clumps: they touch nothing; docs/pack.md)")
+    balance_buried_depth: float = f(0.5, lo=0, lo_open=True,
+                                    doc="a block ball is buried when its surface lies deeper than this x "
+                                        "the block's largest ball radius below the block's surface")
     max_overlap: float = f(0.02, lo=0, hi=1, lo_open=True,
                            doc="largest ball overlap left after balancing (x smaller radius)")
     relax_max_iter: int = f(20000, lo=1, doc="step limit of one geometric overlap relaxation")

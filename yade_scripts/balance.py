@@ -1,9 +1,11 @@
 """YADE balancing of an S-RM assembly: blocks as rigid clumps, soil balls free.
 
 Run by ``srmyade build`` in a work directory holding this script, ``balance_spec.json`` and
-``sample.npz``:  ``yade -n -j2 -x balance.py``.  Writes ``balanced.npz`` (``ball_pos`` of every
-ball after relaxation, same order as ``sample.npz``) and ``summary.json``. YADE side: stdlib,
-numpy and yade only.
+``sample.npz`` (the balls sent: the front-end may leave out block balls buried inside their
+block, which never touch anything in a rigid clump; then ``block_mass_scale`` gives each clump
+its whole block's mass, the inertia scaled alike): ``yade -n -j2 -x balance.py``. Writes
+``balanced.npz`` (``ball_pos`` of every ball sent, after relaxation, same order as
+``sample.npz``) and ``summary.json``. YADE side: stdlib, numpy and yade only.
 
 Scene: a closed cylinder (facet side wall, floor and lid walls), FrictMat with ``young`` no
 softer than the stiffest DST contact (the front-end passes YADE's young for the largest E* of
@@ -36,6 +38,7 @@ compression positive, over the box volume), the lid pressure and the coordinatio
 import json
 import math
 import os
+import resource
 import sys
 import time
 
@@ -86,12 +89,19 @@ def build_scene(spec):
                                             frictionAngle=math.atan(friction), label="block"))
     wall_mat = O.materials.append(FrictMat(young=float(spec["wall_young"]), poisson=0.5, density=1000,
                                            frictionAngle=0.0, label="wall"))
+    # buried block balls may be left out by the front-end (srmyade.pack.shell): the clump of the
+    # balls sent gets its whole block's mass and inertia back (block_mass_scale, per owner)
+    mass_scale = np.asarray(z["block_mass_scale"], float) if "block_mass_scale" in z.files else None
     ids = np.zeros(len(rad), int)
     for k in np.unique(owner[owner >= 0]):
         members = np.flatnonzero(owner == k)
         spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=block_mat) for i in members]
-        _cid, mids = O.bodies.appendClumped(spheres)
+        cid, mids = O.bodies.appendClumped(spheres)
         ids[members] = mids
+        if mass_scale is not None and mass_scale[k] != 1.0:
+            st = O.bodies[cid].state
+            st.mass = st.mass * float(mass_scale[k])
+            st.inertia = st.inertia * float(mass_scale[k])
     for i in np.flatnonzero(owner < 0):
         ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=soil_mat))
     R_facets = 0.5 * D / math.cos(math.pi / segments)  # facet mid-lines on the box radius
@@ -315,7 +325,8 @@ def main():
     n_out = escaped(ids, float(spec["box_diameter"]), float(spec["box_height"]))
     np.savez("balanced.npz", ball_pos=new_pos, ball_radius=new_rad)
     out.update(young=float(spec["young"]), n_escaped=int(n_out), dt=O.dt, n_balls=int(len(ids)),
-               wall_time_s=time.time() - t0)
+               wall_time_s=time.time() - t0,
+               peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
     with open("summary.json", "w") as fh:
         json.dump(out, fh, indent=2)
     progress(1.0, "%s after %d iterations" % (out["status"], O.iter))

@@ -115,6 +115,8 @@ sample:                     # Section 4.1
   balance_check_every: 200   # steps between rest checks
   balance_timestep_safety: 0.5
   balance_rest_displacement: 1.0e-3  # at rest when no ball moved more than this x r_min per check
+  balance_skip_buried: true  # block balls buried in their clump are left out of the balancing
+  balance_buried_depth: 0.5  # x the block's largest ball radius below its surface (docs/pack.md)
   max_overlap: 0.02          # overlap / smaller radius allowed after balancing (soil-soil, soil-block, walls)
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
   compaction_stress_kpa: 5.0 # compacted: growth waits while the packing's mean stress is above this

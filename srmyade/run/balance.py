@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srmyade.pack.shell import buried_balls, clump_mass_scale
 from srmyade.provenance import write_json
 from srmyade.run.materials import young_from_pfc
 from srmyade.run.yade_runner import run_yade
@@ -36,8 +37,12 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     reached and no ``ball_radius_final``).
 
     Blocks move as rigid clumps: their poses and fracture boxes follow (Kabsch fit of each
-    block's balls). The run stops once the largest overlap (``penetrationDepth`` / smaller radius
-    over all interactions) is within ``sample.max_overlap`` and the unbalanced force below
+    block's balls). With ``sample.balance_skip_buried`` the balls buried inside their block
+    (:func:`srmyade.pack.shell.buried_balls`, ``sample.balance_buried_depth``) are not sent to
+    YADE (they never touch anything in a rigid clump); each clump gets its whole block's mass
+    (``block_mass_scale``) and the buried balls follow their block's rigid motion. The run
+    stops once the largest overlap (``penetrationDepth`` / smaller radius over all
+    interactions) is within ``sample.max_overlap`` and the unbalanced force below
     ``sample.balance_unbalanced_force``, or at ``sample.balance_max_iter``. After the geometric
     relaxation this is a check that the sample rests under the test stiffness.
     """
@@ -47,14 +52,20 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
         with resources.as_file(resources.files("srmyade.yade_scripts").joinpath(name)) as f:
             shutil.copy(f, work / name)
     mode = {"relaxed": "check", "paper": "paper", "compacted": "grow"}[cfg.soil.protocol]
+    sc = cfg.sample
+    owner = arrays["ball_owner"]
+    buried = (buried_balls(arrays["ball_pos"], arrays["ball_radius"], owner,
+                           depth=sc.balance_buried_depth) if sc.balance_skip_buried
+              else np.zeros(len(owner), bool))
+    sent = ~buried
     extra = {}
     if mode == "grow":
-        extra["ball_radius_final"] = arrays["ball_radius_final"]
-    np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"], ball_radius=arrays["ball_radius"],
-             ball_owner=arrays["ball_owner"], **extra)
+        extra["ball_radius_final"] = arrays["ball_radius_final"][sent]
+    np.savez(work / "sample.npz", ball_pos=arrays["ball_pos"][sent], ball_radius=arrays["ball_radius"][sent],
+             ball_owner=owner[sent], block_mass_scale=clump_mass_scale(arrays["ball_radius"], owner, sent),
+             **extra)
     m = cfg.materials
     e_star = max(m.soil.young_mpa, m.block.young_mpa, m.soil_block.young_mpa, m.clump.young_mpa)
-    sc = cfg.sample
     spec = {
         "spec_version": contract.SPEC_VERSION, "test": "balance", "sample": "sample.npz",
         "box_diameter": float(arrays["box_diameter"]), "box_height": float(arrays["box_height"]),
@@ -73,24 +84,30 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     write_json(work / "balance_spec.json", contract.check_spec(spec))
     summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
                        timeout_s=cfg.dst.timeout_s)
+    summary.update(n_balls_buried_skipped=int(buried.sum()),
+                   buried_depth_over_rmax=sc.balance_buried_depth if sc.balance_skip_buried else None)
+    new = arrays["ball_pos"].copy()
+    new_r = np.asarray(arrays["ball_radius"], float).copy()
     with np.load(work / "balanced.npz") as z:
-        new = z["ball_pos"]
-        new_r = z["ball_radius"] if "ball_radius" in z.files else arrays["ball_radius"]
+        new[sent] = z["ball_pos"]
+        if "ball_radius" in z.files:
+            new_r[sent] = z["ball_radius"]
     out = dict(arrays)
-    out["ball_pos"] = new
-    out["ball_radius"] = np.asarray(new_r, float)
+    out["ball_radius"] = new_r
     out.pop("ball_radius_final", None)
-    owner = arrays["ball_owner"]
     K = len(arrays["block_size_mm"])
     bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
     fc, fr = arrays["frac_center_world"].copy(), arrays["frac_rotation_world"].copy()
     for k in range(K):
         sel = owner == k
-        Rk, tk = _kabsch(arrays["ball_pos"][sel], new[sel])
+        Rk, tk = _kabsch(arrays["ball_pos"][sel & sent], new[sel & sent])
+        hidden = sel & buried  # they move with their clump
+        new[hidden] = arrays["ball_pos"][hidden] @ Rk.T + tk
         bp[k] = Rk @ bp[k] + tk
         br[k] = Rk @ br[k]
         fsel = arrays["frac_block"] == k
         fc[fsel] = fc[fsel] @ Rk.T + tk
         fr[fsel] = np.einsum("ij,njk->nik", Rk, fr[fsel])
+    out["ball_pos"] = new
     out.update(block_pos=bp, block_rotation=br, frac_center_world=fc, frac_rotation_world=fr)
     return out, summary
