@@ -93,14 +93,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     a = ap.parse_args(argv)
     groups = {}
     for name, *dirs in a.group:
-        if not dirs:
-            ap.error(f"--group {name}: no run directories")
         groups[name] = [run_row(Path(d), a.edges_mm) for d in dirs]
     if a.recorded:
         for r in pd.read_csv(a.recorded).to_dict("records"):
             if r["group"] not in groups:
                 ap.error(f"--recorded {a.recorded}: group {r['group']!r} is not a --group name")
             groups[r["group"]].insert(0, dict({k: v for k, v in r.items() if k != "group"}, status="ok"))
+    for name, rows in groups.items():
+        if not rows:
+            ap.error(f"--group {name}: no run directories (and no --recorded rows)")
     runs = [dict(group=g, **r) for g, rows in groups.items() for r in rows]
     print(_md(runs))
     bad = [r["run"] for r in runs if r["status"] != "ok"]

@@ -19,6 +19,8 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from srmyade.progress import progress
+
 __all__ = ["buried_balls", "clump_mass_scale"]
 
 
@@ -76,8 +78,12 @@ def buried_balls(pos: np.ndarray, rad: np.ndarray, owner: np.ndarray, *, depth: 
         raise ValueError(f"buried_balls: need depth > 0, close >= 0, voxels_per_rmax > 0 "
                          f"(got {depth}, {close}, {voxels_per_rmax})")
     out = np.zeros(len(rad), bool)
-    for k in np.unique(owner[owner >= 0]):
-        sel = np.flatnonzero(owner == k)
+    blocks_k = np.unique(owner[owner >= 0])
+    order = np.argsort(owner, kind="stable")
+    starts = np.searchsorted(owner[order], blocks_k)
+    ends = np.searchsorted(owner[order], blocks_k, side="right")
+    for a, b in progress(list(zip(starts, ends)), desc="buried block balls", unit="block"):
+        sel = order[a:b]
         d = _block_depths(pos[sel], rad[sel], close, voxels_per_rmax)
         out[sel] = d > depth * rad[sel].max()
     soil = np.flatnonzero(owner < 0)

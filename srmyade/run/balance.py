@@ -98,10 +98,12 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     K = len(arrays["block_size_mm"])
     bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
     fc, fr = arrays["frac_center_world"].copy(), arrays["frac_rotation_world"].copy()
+    order = np.argsort(owner, kind="stable")  # each block's balls, found once (K x N scans are
+    bounds = np.searchsorted(owner[order], np.arange(K + 1))  # minutes at the paper's scale)
     for k in range(K):
-        sel = owner == k
-        Rk, tk = _kabsch(arrays["ball_pos"][sel & sent], new[sel & sent])
-        hidden = sel & buried  # they move with their clump
+        sel = order[bounds[k]:bounds[k + 1]]
+        vis, hidden = sel[sent[sel]], sel[buried[sel]]  # the buried ones move with their clump
+        Rk, tk = _kabsch(arrays["ball_pos"][vis], new[vis])
         new[hidden] = arrays["ball_pos"][hidden] @ Rk.T + tk
         bp[k] = Rk @ bp[k] + tk
         br[k] = Rk @ br[k]
