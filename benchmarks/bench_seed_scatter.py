@@ -14,9 +14,11 @@ Usage::
     python benchmarks/bench_seed_scatter.py --group "uniform D/20" RUN_DIR... \
         --group "D<=30 mm at D/15" RUN_DIR... [--edges-mm 20 30 45] [--recorded CSV]
 
-``--recorded`` adds runs whose directories are gone, from a CSV of their recorded figures (columns
-``group, run, stress_kpa, seed`` and any of the metric columns this script prints, e.g.
-``docs/data/policy_seed7_runs.csv``); its rows join the groups of the same name.
+``p_welch`` is the two-sided p-value of Welch's t-test of the two groups' means (NaN with
+fewer than two runs in either). ``--recorded`` adds runs whose directories are gone, from a CSV
+of their recorded figures (columns ``group, run, stress_kpa, seed`` and any of the metric
+columns this script prints, e.g. ``docs/data/policy_seed7_runs.csv``); its rows join the groups
+of the same name.
 
 Runs that did not finish (``status`` not ``ok``) are listed and left out of the statistics.
 """
@@ -30,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.stats import ttest_ind
 
 from srmyade.post.cracks_by_size import cracks_by_size
 
@@ -68,8 +71,11 @@ def compare(ref: Sequence[float], other: Sequence[float]) -> dict:
     r, o = stats(ref), stats(other)
     diff = o["mean"] - r["mean"]
     inside = sum(r["min"] <= x <= r["max"] for x in other if np.isfinite(x))
+    a = [x for x in ref if np.isfinite(x)]
+    b = [x for x in other if np.isfinite(x)]
+    p = float(ttest_ind(a, b, equal_var=False).pvalue) if len(a) > 1 and len(b) > 1 else math.nan
     return {"diff_pct": 100.0 * diff / r["mean"], "diff_sd": diff / r["sd"] if r["sd"] > 0 else math.nan,
-            "inside": f"{inside} of {o['n']}", "ref_cv_pct": 100.0 * r["sd"] / r["mean"]}
+            "inside": f"{inside} of {o['n']}", "ref_cv_pct": 100.0 * r["sd"] / r["mean"], "p_welch": p}
 
 
 def _fmt(v) -> str:
@@ -122,7 +128,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                                         [r.get(m, math.nan) for r in rows]))
                 summary.append(line)
     cols = ["stress_kpa", "group", "metric", "n", "mean", "sd", "min", "max",
-            "diff_pct", "diff_sd", "inside", "ref_cv_pct"]
+            "diff_pct", "diff_sd", "inside", "ref_cv_pct", "p_welch"]
     print("\n" + _md([{c: s.get(c, "") for c in cols} for s in summary]))
     return 0
 
