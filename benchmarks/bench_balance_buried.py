@@ -62,7 +62,8 @@ def main() -> None:
           "wall ratio | RSS ratio | max block shift diff / r_min | max soil shift diff / r_min |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, (out, s) in res.items():
-        db = np.linalg.norm(out["block_pos"] - ref_out["block_pos"], axis=1).max() / r_min
+        db = (np.linalg.norm(out["block_pos"] - ref_out["block_pos"], axis=1).max() / r_min
+              if len(out["block_pos"]) else 0.0)
         ds = (np.linalg.norm(out["ball_pos"][soil] - ref_out["ball_pos"][soil], axis=1).max() / r_min
               if soil.any() else 0.0)
         print(f"| {name} | {s['n_balls']} | {s.get('n_balls_buried_skipped', 0)} | {s['iterations']} | "

@@ -74,8 +74,11 @@ def compare(ref: Sequence[float], other: Sequence[float]) -> dict:
     a = [x for x in ref if np.isfinite(x)]
     b = [x for x in other if np.isfinite(x)]
     p = float(ttest_ind(a, b, equal_var=False).pvalue) if len(a) > 1 and len(b) > 1 else math.nan
-    return {"diff_pct": 100.0 * diff / r["mean"], "diff_sd": diff / r["sd"] if r["sd"] > 0 else math.nan,
-            "inside": f"{inside} of {o['n']}", "ref_cv_pct": 100.0 * r["sd"] / r["mean"], "p_welch": p}
+    rel = r["mean"] != 0 and np.isfinite(r["mean"])  # a class with no bond broken has mean 0
+    return {"diff_pct": 100.0 * diff / r["mean"] if rel else math.nan,
+            "diff_sd": diff / r["sd"] if r["sd"] > 0 else math.nan,
+            "inside": f"{inside} of {o['n']}", "ref_cv_pct": 100.0 * r["sd"] / r["mean"] if rel else math.nan,
+            "p_welch": p}
 
 
 def _fmt(v) -> str:

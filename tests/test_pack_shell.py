@@ -39,9 +39,9 @@ def test_buried_balls_of_a_ball_packed_sphere_follow_the_analytic_depth(ball_sph
     for depth in (0.5, 1.0):
         b = buried_balls(pos, rad, owner, depth=depth)
         # never a ball near the surface; every ball well below it (the method errs shallow by
-        # the pore closing and two voxel half-diagonals, < 2.5 r_max in all)
+        # two voxels, 0.67 r_max, and by the closed pores' roughness: < 3 r_max in all)
         assert not b[depth_true <= depth * r_max].any()
-        assert b[depth_true > (depth + 2.5) * r_max].all()
+        assert b[depth_true > (depth + 3.0) * r_max].all()
         assert 0.05 < b.mean() < 0.6
     # deeper threshold, fewer balls buried
     assert buried_balls(pos, rad, owner, depth=1.0).sum() < buried_balls(pos, rad, owner, depth=0.5).sum()
@@ -95,6 +95,108 @@ def test_clump_mass_scale_restores_each_blocks_volume():
     assert s == pytest.approx([(2 + 16) / (1 + 8), 1.0, 1.0])
     with pytest.raises(ValueError, match="depth > 0"):
         buried_balls(np.zeros((1, 3)), np.ones(1), np.zeros(1, int), depth=0.0)
+
+
+def _two_blocks_and_soil(ball_sphere, rng):
+    """The ball sphere twice (20 mm apart, the second rotated), 30 soil balls of 4 mm around them,
+    in a shuffled order (owners interleaved)."""
+    pos, rad = ball_sphere
+    c, s = np.cos(0.7), np.sin(0.7)
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    soil = rng.normal(size=(30, 3))
+    soil = 0.02 * soil / np.linalg.norm(soil, axis=1)[:, None] + [0.01, 0, 0]
+    P = np.vstack([pos, pos @ rot.T + [0.02, 0, 0], soil])
+    r = np.concatenate([rad, rad, np.full(30, 4e-3)])
+    own = np.concatenate([np.zeros(len(rad), int), np.ones(len(rad), int), -np.ones(30, int)])
+    perm = rng.permutation(len(r))
+    return P[perm], r[perm], own[perm], perm
+
+
+def test_buried_balls_do_not_depend_on_the_order_of_the_balls(ball_sphere):
+    pos, rad, own, perm = _two_blocks_and_soil(ball_sphere, np.random.default_rng(5))
+    b = buried_balls(pos, rad, own)
+    inv = np.argsort(perm)  # back to blocks first, soil last
+    assert np.array_equal(b[inv], buried_balls(pos[inv], rad[inv], own[inv]))
+    for k in (0, 1):  # each block as if alone, but for the balls the soil sunk into it keeps
+        sel = np.flatnonzero(own == k)
+        alone = buried_balls(pos[sel], rad[sel], np.zeros(len(sel), int))
+        assert not (b[sel] & ~alone).any() and 0.05 < b[sel].mean() < 0.6
+    assert not b[own < 0].any()
+    # the guard: no ball a soil ball overlaps is buried, nor any within a soil diameter of one
+    # sunk past the closed pores (overlap > 0.5 r_max); the case is in this scene
+    soil = np.flatnonzero(own < 0)
+    blk = np.flatnonzero(own >= 0)
+    n_sunk = 0
+    for i in soil:
+        d = np.linalg.norm(pos[blk] - pos[i], axis=1)
+        assert not b[blk[d < rad[blk] + rad[i]]].any()
+        if np.any(rad[blk] + rad[i] - d > 0.5 * rad[blk].max()):
+            n_sunk += 1
+            assert not b[blk[d < rad[blk] + 3 * rad[i]]].any()
+    assert n_sunk >= 1
+
+
+def test_a_block_whose_pores_a_soil_ball_could_enter_keeps_every_ball(ball_sphere):
+    pos, rad = ball_sphere
+    P = np.vstack([pos, [[0.05, 0, 0]]])
+    own = np.concatenate([np.zeros(len(rad), int), [-1]])
+    for soil_r, any_buried in ((0.4 * rad.max(), False), (0.6 * rad.max(), True)):  # close = 0.5
+        b = buried_balls(P, np.concatenate([rad, [soil_r]]), own)
+        assert b.any() == any_buried
+
+
+def _fake_yade(moves):
+    """A stand-in for run_yade: moves each block's sent balls by a known rigid motion and every
+    soil ball by a constant, and writes balanced.npz as balance.py does."""
+    def run(work, *, script, threads, timeout_s):
+        z = np.load(work / "sample.npz")
+        pos, own = z["ball_pos"].copy(), z["ball_owner"]
+        for k, (R, t) in moves.items():
+            pos[own == k] = pos[own == k] @ R.T + t
+        pos[own < 0] += [1e-4, 0, 0]
+        np.savez(work / "balanced.npz", ball_pos=pos, ball_radius=z["ball_radius"])
+        run.scale = z["block_mass_scale"]
+        return {"status": "converged", "n_balls": len(own), "iterations": 1}
+    return run
+
+
+@pytest.mark.parametrize("protocol", ["relaxed", "paper"])
+def test_buried_balls_follow_their_block_and_paper_sends_every_ball(ball_sphere, monkeypatch, tmp_path,
+                                                                    protocol):
+    import srmyade.run.balance as bal
+    from srmyade.config import load_config
+
+    pos, rad, own, _ = _two_blocks_and_soil(ball_sphere, np.random.default_rng(6))
+    a = 0.01
+    moves = {0: (np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]]),
+                 np.array([1e-4, -2e-4, 3e-4])),
+             1: (np.eye(3), np.array([0.0, 5e-4, 0.0]))}
+    fake = _fake_yade(moves)
+    monkeypatch.setattr(bal, "run_yade", fake)
+    cfg = load_config("demo")
+    cfg.soil.protocol = protocol
+    arrays = {"ball_pos": pos, "ball_radius": rad, "ball_owner": own, "box_diameter": 0.2,
+              "box_height": 0.1, "block_size_mm": np.array([16.0, 16.0]),
+              "block_pos": np.array([[0.0, 0, 0], [0.02, 0, 0]]), "block_rotation": np.tile(np.eye(3), (2, 1, 1)),
+              "frac_center_world": np.zeros((0, 3)), "frac_rotation_world": np.zeros((0, 3, 3)),
+              "frac_block": np.zeros(0, int)}
+    out, summary = bal.balance_sample(arrays, cfg, tmp_path)
+    buried = buried_balls(pos, rad, own)
+    if protocol == "paper":
+        assert summary["n_balls_buried_skipped"] == 0 and summary["n_balls"] == len(rad)
+        assert np.all(fake.scale == 1.0)
+    else:
+        assert summary["n_balls_buried_skipped"] == buried.sum() > 0
+        assert summary["n_balls"] == len(rad) - buried.sum()
+        for k in (0, 1):  # the clump of the sent balls has the whole block's mass
+            sel = own == k
+            assert fake.scale[k] == pytest.approx(np.sum(rad[sel] ** 3) / np.sum(rad[sel & ~buried] ** 3))
+    for k, (R, t) in moves.items():  # every ball of a block, sent or buried, moved rigidly
+        sel = own == k
+        assert np.abs(out["ball_pos"][sel] - (pos[sel] @ R.T + t)).max() < 1e-12
+        assert np.allclose(out["block_pos"][k], R @ arrays["block_pos"][k] + t, atol=1e-12)
+    assert np.allclose(out["ball_pos"][own < 0], pos[own < 0] + [1e-4, 0, 0], atol=1e-15)
+    assert np.array_equal(out["ball_radius"], rad)
 
 
 @pytest.mark.yade

@@ -2,16 +2,21 @@
 
 In the YADE balancing (``yade_scripts/balance.py``) every block is a rigid clump. Members of one
 clump never interact with each other, so a ball buried below the block's surface never touches
-anything: it only costs memory (a YADE body is ≈ 6 kB) and collider work. At the paper's
-r_max = D/20 about half of a block's balls are buried (docs/pack.md, *Buried block balls*).
+anything: it only costs memory (≈ 2 kB of YADE RSS per ball in a balancing scene) and collider
+work. At the paper's r_max = D/20 about a third of a block's balls are buried (docs/pack.md,
+*Buried block balls*).
 
 A ball is *buried* when its closest point to the block's outer surface lies deeper than
 ``depth`` (× the block's largest ball radius) below it. The outer surface is that of the union of
-the block's balls, each grown by ``close`` × r_max so that the pores between balls are closed (a
-soil ball, or another block's envelope, cannot enter a pore), with enclosed voids (internal
-fractures) filled; depths come from the Euclidean distance transform of that solid on a voxel grid
-of r_max / ``voxels_per_rmax``. Balls that a soil ball overlaps at the start (the ``paper``
-protocol leaves soil balls inside blocks) are never buried.
+the block's balls, each grown by ``close`` × r_max so that the pores between balls are closed,
+with enclosed voids (internal fractures) filled; depths come from the Euclidean distance
+transform of that solid on a voxel grid of r_max / ``voxels_per_rmax``. This assumes that what
+touches the block from outside is no smaller than the closing: a block is searched only when the
+smallest soil ball is at least ``close`` × its r_max (else all its balls are kept), and other
+blocks are rigid clumps whose envelope cannot enter a pore. A block ball that a soil ball
+overlaps is never buried, nor is one within a soil diameter of a soil ball sunk into the block
+(overlapping past the closed pores: it may move on during the balancing); the ``paper``
+protocol, which leaves soil balls deep inside blocks, sends every ball (``srmyade.run.balance``).
 """
 from __future__ import annotations
 
@@ -44,11 +49,12 @@ def _block_depths(pos: np.ndarray, rad: np.ndarray, close: float, voxels_per_rma
     idx = np.clip(np.rint((pos - lo) / h).astype(int), 0, shape - 1)
     centre_depth = edt[idx[:, 0], idx[:, 1], idx[:, 2]]
     # the grown surface lies `grow` beyond the balls; the voxel centre is within h sqrt(3)/2 of
-    # the ball's centre and the voxelised boundary within as much of the true one: err shallow
-    return centre_depth - grow - rad - np.sqrt(3.0) * h
+    # the ball's centre, and the EDT of a voxelised ball overestimates its depth by up to ~1 h
+    # (measured): err shallow by 2 h
+    return centre_depth - grow - rad - 2.0 * h
 
 
-def buried_balls(pos: np.ndarray, rad: np.ndarray, owner: np.ndarray, *, depth: float = 1.0,
+def buried_balls(pos: np.ndarray, rad: np.ndarray, owner: np.ndarray, *, depth: float = 0.5,
                  close: float = 0.5, voxels_per_rmax: float = 3.0) -> np.ndarray:
     """Mask of the block balls buried inside their block (see the module docstring).
 
@@ -63,13 +69,16 @@ def buried_balls(pos: np.ndarray, rad: np.ndarray, owner: np.ndarray, *, depth: 
         Growth (× r_max) of every ball before the union is taken: closes the pores between balls.
     voxels_per_rmax : float
         Voxel grid resolution (voxels per r_max); the depth errs towards keeping (shallower)
-        by up to two voxel half-diagonals.
+        by two voxels.
 
     Returns
     -------
     ndarray of bool
         True for a buried block ball; False for every soil ball, every ball within ``depth`` of
-        its block's surface and every block ball a soil ball overlaps.
+        its block's surface, every ball of a block whose r_max × ``close`` exceeds the smallest
+        soil ball, every block ball a soil ball overlaps, and every block ball within a soil
+        diameter of a soil ball sunk into the block (overlapping one of its balls by more than
+        ``close`` × r_max, past the closed pores).
     """
     pos = np.asarray(pos, float)
     rad = np.asarray(rad, float)
@@ -77,25 +86,36 @@ def buried_balls(pos: np.ndarray, rad: np.ndarray, owner: np.ndarray, *, depth: 
     if not depth > 0 or not close >= 0 or not voxels_per_rmax > 0:
         raise ValueError(f"buried_balls: need depth > 0, close >= 0, voxels_per_rmax > 0 "
                          f"(got {depth}, {close}, {voxels_per_rmax})")
+    soil = np.flatnonzero(owner < 0)
+    blocks = np.flatnonzero(owner >= 0)
+    soil_min = float(rad[soil].min()) if len(soil) else np.inf
     out = np.zeros(len(rad), bool)
-    blocks_k = np.unique(owner[owner >= 0])
+    blocks_k = np.unique(owner[blocks])
+    r_max_of = np.zeros(int(owner.max()) + 1 if len(blocks) else 0)
     order = np.argsort(owner, kind="stable")
     starts = np.searchsorted(owner[order], blocks_k)
     ends = np.searchsorted(owner[order], blocks_k, side="right")
-    for a, b in progress(list(zip(starts, ends)), desc="buried block balls", unit="block"):
+    for k, a, b in progress(list(zip(blocks_k, starts, ends)), desc="buried block balls", unit="block"):
         sel = order[a:b]
+        r_max = r_max_of[k] = float(rad[sel].max())
+        if close * r_max > soil_min:  # soil balls could enter this block's pores
+            continue
         d = _block_depths(pos[sel], rad[sel], close, voxels_per_rmax)
-        out[sel] = d > depth * rad[sel].max()
-    soil = np.flatnonzero(owner < 0)
-    blocks = np.flatnonzero(owner >= 0)
+        out[sel] = d > depth * r_max
     if len(soil) and len(blocks) and out.any():
         tree = cKDTree(pos[blocks])
-        reach = float(rad[soil].max() + rad[blocks].max())
-        for i, near in zip(soil, tree.query_ball_point(pos[soil], reach)):
+        r_blk = float(rad[blocks].max())
+        for i, near in zip(soil, tree.query_ball_point(pos[soil], float(rad[soil].max()) + r_blk)):
             j = blocks[np.asarray(near, int)]
-            if len(j):
-                hit = np.linalg.norm(pos[j] - pos[i], axis=1) < rad[j] + rad[i]
-                out[j[hit]] = False
+            if not len(j):
+                continue
+            overlap = rad[j] + rad[i] - np.linalg.norm(pos[j] - pos[i], axis=1)
+            out[j[overlap > 0]] = False
+            if np.any(overlap > close * r_max_of[owner[j]]):
+                # sunk past the closed pores: keep what it could reach moving on by its diameter
+                near2 = blocks[np.asarray(tree.query_ball_point(pos[i], 3 * rad[i] + r_blk), int)]
+                hit = np.linalg.norm(pos[near2] - pos[i], axis=1) < rad[near2] + 3 * rad[i]
+                out[near2[hit]] = False
     return out
 
 

@@ -39,8 +39,9 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     Blocks move as rigid clumps: their poses and fracture boxes follow (Kabsch fit of each
     block's balls). With ``sample.balance_skip_buried`` the balls buried inside their block
     (:func:`srmyade.pack.shell.buried_balls`, ``sample.balance_buried_depth``) are not sent to
-    YADE (they never touch anything in a rigid clump); each clump gets its whole block's mass
-    (``block_mass_scale``) and the buried balls follow their block's rigid motion. The run
+    YADE (they never touch anything in a rigid clump; not in ``paper`` mode, whose soil balls sit
+    inside blocks); each clump gets its whole block's mass (``block_mass_scale``; its centre of
+    mass is the sent balls' centroid) and the buried balls follow their block's rigid motion. The run
     stops once the largest overlap (``penetrationDepth`` / smaller radius over all
     interactions) is within ``sample.max_overlap`` and the unbalanced force below
     ``sample.balance_unbalanced_force``, or at ``sample.balance_max_iter``. After the geometric
@@ -54,9 +55,10 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     mode = {"relaxed": "check", "paper": "paper", "compacted": "grow"}[cfg.soil.protocol]
     sc = cfg.sample
     owner = arrays["ball_owner"]
-    buried = (buried_balls(arrays["ball_pos"], arrays["ball_radius"], owner,
-                           depth=sc.balance_buried_depth) if sc.balance_skip_buried
-              else np.zeros(len(owner), bool))
+    # `paper` leaves soil balls deep inside blocks, free to move on: every ball is sent there
+    skip = sc.balance_skip_buried and mode != "paper"
+    buried = (buried_balls(arrays["ball_pos"], arrays["ball_radius"], owner, depth=sc.balance_buried_depth)
+              if skip else np.zeros(len(owner), bool))
     sent = ~buried
     extra = {}
     if mode == "grow":
@@ -85,7 +87,7 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
                        timeout_s=cfg.dst.timeout_s)
     summary.update(n_balls_buried_skipped=int(buried.sum()),
-                   buried_depth_over_rmax=sc.balance_buried_depth if sc.balance_skip_buried else None)
+                   buried_depth_over_rmax=sc.balance_buried_depth if skip else None)
     new = arrays["ball_pos"].copy()
     new_r = np.asarray(arrays["ball_radius"], float).copy()
     with np.load(work / "balanced.npz") as z:
