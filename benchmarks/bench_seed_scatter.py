@@ -15,7 +15,10 @@ Usage::
         --group "D<=30 mm at D/15" RUN_DIR... [--edges-mm 20 30 45] [--recorded CSV]
 
 ``p_welch`` is the two-sided p-value of Welch's t-test of the two groups' means (NaN with
-fewer than two runs in either). ``--recorded`` adds runs whose directories are gone, from a CSV
+fewer than two runs in either); ``n_pairs, paired_diff_pct, paired_sd_pct, p_paired`` compare the
+runs of the seeds both groups have (the seed fixes most of the block placement: at seeds 12-14
+of the demo 14-16 of its 17 blocks sit in the same place under D/20 and under the D/15 policy,
+so a seed's runs share much of their scatter). ``--recorded`` adds runs whose directories are gone, from a CSV
 of their recorded figures (columns ``group, run, stress_kpa, seed`` and any of the metric
 columns this script prints, e.g. ``docs/data/policy_seed7_runs.csv``); its rows join the groups
 of the same name.
@@ -32,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.stats import ttest_ind
+from scipy.stats import ttest_ind, ttest_rel
 
 from srmyade.post.cracks_by_size import cracks_by_size
 
@@ -79,6 +82,25 @@ def compare(ref: Sequence[float], other: Sequence[float]) -> dict:
             "diff_sd": diff / r["sd"] if r["sd"] > 0 else math.nan,
             "inside": f"{inside} of {o['n']}", "ref_cv_pct": 100.0 * r["sd"] / r["mean"] if rel else math.nan,
             "p_welch": p}
+
+
+def paired(ref: dict, other: dict) -> dict:
+    """Per-seed differences ``other - ref`` over the seeds both have (the seed fixes most of the
+    block placement, so runs of one seed share much of their scatter): their count, mean in % of the
+    reference mean of those seeds, standard deviation in %, and the paired t-test's p-value."""
+    seeds = [s for s in other if s in ref and np.isfinite(other[s]) and np.isfinite(ref[s])]
+    if len(seeds) < 2:
+        return {"n_pairs": len(seeds), "paired_diff_pct": math.nan, "paired_sd_pct": math.nan,
+                "p_paired": math.nan}
+    a = np.array([ref[s] for s in seeds])
+    b = np.array([other[s] for s in seeds])
+    base = a.mean()
+    if base == 0:
+        return {"n_pairs": len(seeds), "paired_diff_pct": math.nan, "paired_sd_pct": math.nan,
+                "p_paired": float(ttest_rel(b, a).pvalue)}
+    d = 100.0 * (b - a) / base
+    return {"n_pairs": len(seeds), "paired_diff_pct": float(d.mean()), "paired_sd_pct": float(d.std(ddof=1)),
+            "p_paired": float(ttest_rel(b, a).pvalue)}
 
 
 def _fmt(v) -> str:
@@ -129,9 +151,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if g != ref_name and by[ref_name]:
                     line.update(compare([r.get(m, math.nan) for r in by[ref_name]],
                                         [r.get(m, math.nan) for r in rows]))
+                    line.update(paired({r["seed"]: r.get(m, math.nan) for r in by[ref_name]},
+                                       {r["seed"]: r.get(m, math.nan) for r in rows}))
                 summary.append(line)
     cols = ["stress_kpa", "group", "metric", "n", "mean", "sd", "min", "max",
-            "diff_pct", "diff_sd", "inside", "ref_cv_pct", "p_welch"]
+            "diff_pct", "diff_sd", "inside", "ref_cv_pct", "p_welch",
+            "n_pairs", "paired_diff_pct", "paired_sd_pct", "p_paired"]
     print("\n" + _md([{c: s.get(c, "") for c in cols} for s in summary]))
     return 0
 
