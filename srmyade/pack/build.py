@@ -425,6 +425,43 @@ class CompactionJammed(InputError):
         self.advice: float | None = None
 
 
+def _push_blocks_off_walls(arrays: dict, tol: float) -> int:
+    """Translate every block whose balls press into the exact cylinder, floor or lid beyond
+    ``tol`` (× ball radius) back inside, in place (ball, block and fracture positions).
+
+    The compaction leaves blocks resting on the balancing's facet polygon under the compaction
+    stress; a rigid clump of small balls then overlaps the exact cylinder by a few % of its
+    smallest balls (the D/20 demo: 2–5 %). Each such block moves by its deepest overlap (radial
+    and vertical parts separately, to 0.5 × ``tol`` of the ball that overlapped most), a
+    translation of micrometres that the soil touch-up after it absorbs. Returns the count."""
+    pos, r, own = arrays["ball_pos"], arrays["ball_radius"], arrays["ball_owner"]
+    R, H = 0.5 * float(arrays["box_diameter"]), float(arrays["box_height"])
+    z0 = float(arrays.get("box_floor_z", 0.0))
+    blk = np.flatnonzero(own >= 0)
+    if not len(blk):
+        return 0
+    rho = np.hypot(pos[blk, 0], pos[blk, 1])
+    side = rho + r[blk] - R - 0.5 * tol * r[blk]
+    floor = r[blk] - (pos[blk, 2] - z0) - 0.5 * tol * r[blk]
+    lid = pos[blk, 2] - z0 + r[blk] - H - 0.5 * tol * r[blk]
+    bad = (np.maximum.reduce([side, floor, lid]) > 0.5 * tol * r[blk])
+    moved = 0
+    for k in np.unique(own[blk[bad]]):
+        m = own[blk] == k
+        shift = np.zeros(3)
+        if np.any(side[m] > 0):
+            i = np.argmax(np.where(m, side, -np.inf))
+            shift[:2] = -side[i] * pos[blk[i], :2] / rho[i]
+        shift[2] = max(0.0, float(np.max(floor[m]))) - max(0.0, float(np.max(lid[m])))
+        sel = own == k
+        pos[sel] += shift
+        arrays["block_pos"][k] = arrays["block_pos"][k] + shift
+        f = arrays["frac_block"] == k
+        arrays["frac_center_world"][f] = arrays["frac_center_world"][f] + shift
+        moved += 1
+    return moved
+
+
 def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: int) -> dict:
     """The grown sample, or :class:`CompactionJammed` with the porosity reached.
 
@@ -448,6 +485,7 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
             f"frictionless soil {why}, porosity {por_reached:.3f}", por_reached)
     soil = arrays["ball_owner"] < 0
     bal = dict(balanced)
+    summary["blocks_pushed_off_walls"] = _push_blocks_off_walls(bal, cfg.sample.max_overlap)
     st = _overlaps_of(bal)
     bad = _overlap_violations(st, cfg.sample.max_overlap, cfg.sample.max_overlap)
     summary["geometric_touch_up"] = bool(bad)
