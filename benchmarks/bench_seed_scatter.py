@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from bench_dst_common import table
 from scipy.stats import ttest_ind, ttest_rel
 
 from srmyade.post.cracks_by_size import cracks_by_size
@@ -103,18 +104,6 @@ def paired(ref: dict, other: dict) -> dict:
             "p_paired": float(ttest_rel(b, a).pvalue)}
 
 
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return "–" if math.isnan(v) else f"{v:.4g}"
-    return str(v)
-
-
-def _md(rows: list[dict]) -> str:
-    cols = list(dict.fromkeys(k for r in rows for k in r))
-    return "\n".join(["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-                     + ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows])
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("NAME", "RUN_DIR"),
@@ -134,7 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not rows:
             ap.error(f"--group {name}: no run directories (and no --recorded rows)")
     runs = [dict(group=g, **r) for g, rows in groups.items() for r in rows]
-    print(_md(runs))
+    print(table(runs, list(dict.fromkeys(k for r in runs for k in r))))
     bad = [r["run"] for r in runs if r["status"] != "ok"]
     if bad:
         print(f"\nnot finished (left out): {', '.join(bad)}")
@@ -157,7 +146,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     cols = ["stress_kpa", "group", "metric", "n", "mean", "sd", "min", "max",
             "diff_pct", "diff_sd", "inside", "ref_cv_pct", "p_welch",
             "n_pairs", "paired_diff_pct", "paired_sd_pct", "p_paired"]
-    print("\n" + _md([{c: s.get(c, "") for c in cols} for s in summary]))
+    print("\n" + table([{c: s.get(c, "") for c in cols} for s in summary], cols))
     return 0
 
 

@@ -93,12 +93,7 @@ def build_scene(spec):
     # balls sent gets its whole block's mass and inertia back (block_mass_scale, per owner)
     mass_scale = np.asarray(z["block_mass_scale"], float) if "block_mass_scale" in z.files else None
     ids = np.zeros(len(rad), int)
-    order = np.argsort(owner, kind="stable")  # each block's balls found once, not K scans of N
-    blocks = np.unique(owner[owner >= 0])
-    first = np.searchsorted(owner[order], blocks)
-    last = np.searchsorted(owner[order], blocks, side="right")
-    for k, a, b in zip(blocks, first, last):
-        members = order[a:b]
+    for k, members in contract.block_members(owner):
         spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=block_mat) for i in members]
         cid, mids = O.bodies.appendClumped(spheres)
         ids[members] = mids

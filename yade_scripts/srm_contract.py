@@ -190,6 +190,18 @@ def check_arrays(files, path: str, need=BALL_ARRAYS + BOX_ARRAYS) -> None:
                         % (path, ", ".join(miss)))
 
 
+def block_members(owner):
+    """``(block index, its ball indices in ascending order)`` for every block of ``owner``
+    (indices >= 0; soil < 0 left out), found by one stable sort rather than one scan of all balls
+    per block (K x N: minutes at the paper's 4125 blocks and 4.7 M balls)."""
+    own = np.asarray(owner, int)
+    order = np.argsort(own, kind="stable")
+    blocks = np.unique(own[own >= 0])
+    first = np.searchsorted(own[order], blocks)
+    last = np.searchsorted(own[order], blocks, side="right")
+    return [(int(k), order[a:b]) for k, a, b in zip(blocks, first, last)]
+
+
 def variant_keep(owner, in_void, variant: str):
     """Balls a variant keeps: soil only (``soil``), every ball (``intact``), else the balls
     outside fracture voids."""

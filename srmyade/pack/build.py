@@ -15,7 +15,7 @@ from srmyade.pack.block_balls import BlockBalls, block_balls
 from srmyade.pack.placement import balls_outside_cylinder, place_blocks
 from srmyade.pack.plots import plot_sample
 from srmyade.pack.protocol import protocol_soil
-from srmyade.pack.relax import overlap_stats, relax_soil
+from srmyade.pack.relax import overlap_stats, relax_soil, wall_overlaps
 from srmyade.pack.resolution import (
     block_rmax_over_D,
     calibrated_rmax_over_D,
@@ -435,16 +435,15 @@ def _push_blocks_off_walls(arrays: dict, tol: float) -> int:
     and vertical parts separately, to 0.5 × ``tol`` of the ball that overlapped most), a
     translation of micrometres that the soil touch-up after it absorbs. Returns the count."""
     pos, r, own = arrays["ball_pos"], arrays["ball_radius"], arrays["ball_owner"]
-    R, H = 0.5 * float(arrays["box_diameter"]), float(arrays["box_height"])
-    z0 = float(arrays.get("box_floor_z", 0.0))
     blk = np.flatnonzero(own >= 0)
     if not len(blk):
         return 0
     rho = np.hypot(pos[blk, 0], pos[blk, 1])
-    side = rho + r[blk] - R - 0.5 * tol * r[blk]
-    floor = r[blk] - (pos[blk, 2] - z0) - 0.5 * tol * r[blk]
-    lid = pos[blk, 2] - z0 + r[blk] - H - 0.5 * tol * r[blk]
-    bad = (np.maximum.reduce([side, floor, lid]) > 0.5 * tol * r[blk])
+    excess = wall_overlaps(pos[blk], r[blk], diameter=float(arrays["box_diameter"]),
+                           height=float(arrays["box_height"]),
+                           floor_z=float(arrays["box_floor_z"])) - 0.5 * tol * r[blk, None]
+    side, floor, lid = excess.T
+    bad = excess.max(axis=1) > 0.5 * tol * r[blk]
     moved = 0
     for k in np.unique(own[blk[bad]]):
         m = own[blk] == k

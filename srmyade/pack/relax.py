@@ -406,6 +406,15 @@ def _ratio_summary(ratio: np.ndarray) -> dict:
             "p99": float(np.percentile(ratio, 99))}
 
 
+def wall_overlaps(pos, radius, *, diameter: float, height: float, floor_z: float = 0.0) -> np.ndarray:
+    """Overlap depth (m; negative: a gap) of every ball with the exact cylinder's side, floor and
+    lid, as columns of an (N, 3) array."""
+    pos = np.asarray(pos, float)
+    r = np.asarray(radius, float)
+    z = pos[:, 2] - floor_z
+    return np.column_stack([np.hypot(pos[:, 0], pos[:, 1]) + r - 0.5 * diameter, r - z, z + r - height])
+
+
 def overlap_stats(pos, radius, owner, *, diameter: float, height: float,
                   floor_z: float = 0.0) -> dict:
     """Overlap / smaller radius per pair type, over the overlapping pairs only.
@@ -439,9 +448,7 @@ def overlap_stats(pos, radius, owner, *, diameter: float, height: float,
              "block_block": (o0 >= 0) & (o1 >= 0) & (o0 != o1)}
     for name, m in kinds.items():
         out[name] = _ratio_summary(ratio[hit & m])
-    z = pos[:, 2] - floor_z
-    w = np.max(np.column_stack([np.hypot(pos[:, 0], pos[:, 1]) + r - 0.5 * diameter,
-                                r - z, z + r - height]), axis=1) / r
+    w = np.max(wall_overlaps(pos, r, diameter=diameter, height=height, floor_z=floor_z), axis=1) / r
     out["soil_wall"] = _ratio_summary(w[(w > 0) & (own < 0)])
     out["block_wall"] = _ratio_summary(w[(w > 0) & (own >= 0)])
     return out

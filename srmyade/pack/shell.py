@@ -25,6 +25,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from srmyade.progress import progress
+from srmyade.yade_scripts.srm_contract import block_members
 
 __all__ = ["buried_balls", "clump_mass_scale"]
 
@@ -90,13 +91,8 @@ def buried_balls(pos: np.ndarray, rad: np.ndarray, owner: np.ndarray, *, depth: 
     blocks = np.flatnonzero(owner >= 0)
     soil_min = float(rad[soil].min()) if len(soil) else np.inf
     out = np.zeros(len(rad), bool)
-    blocks_k = np.unique(owner[blocks])
     r_max_of = np.zeros(int(owner.max()) + 1 if len(blocks) else 0)
-    order = np.argsort(owner, kind="stable")
-    starts = np.searchsorted(owner[order], blocks_k)
-    ends = np.searchsorted(owner[order], blocks_k, side="right")
-    for k, a, b in progress(list(zip(blocks_k, starts, ends)), desc="buried block balls", unit="block"):
-        sel = order[a:b]
+    for k, sel in progress(block_members(owner), desc="buried block balls", unit="block"):
         r_max = r_max_of[k] = float(rad[sel].max())
         if close * r_max > soil_min:  # soil balls could enter this block's pores
             continue

@@ -100,10 +100,9 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     K = len(arrays["block_size_mm"])
     bp, br = arrays["block_pos"].copy(), arrays["block_rotation"].copy()
     fc, fr = arrays["frac_center_world"].copy(), arrays["frac_rotation_world"].copy()
-    order = np.argsort(owner, kind="stable")  # each block's balls, found once (K x N scans are
-    bounds = np.searchsorted(owner[order], np.arange(K + 1))  # minutes at the paper's scale)
+    members = dict(contract.block_members(owner))
     for k in range(K):
-        sel = order[bounds[k]:bounds[k + 1]]
+        sel = members.get(k, np.zeros(0, int))
         vis, hidden = sel[sent[sel]], sel[buried[sel]]  # the buried ones move with their clump
         Rk, tk = _kabsch(arrays["ball_pos"][vis], new[vis])
         new[hidden] = arrays["ball_pos"][hidden] @ Rk.T + tk
