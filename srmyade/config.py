@@ -281,6 +281,18 @@ class SampleConfig:
     balance_buried_depth: float = f(0.5, lo=0, lo_open=True,
                                     doc="a block ball is buried when its surface lies deeper than this x "
                                         "the block's largest ball radius below the block's surface")
+    balance_timestep: str = f("pwave", choices=("pwave", "stiffness"),
+                              doc="time step of the YADE balancing: pwave = balance_timestep_safety x the "
+                                  "P-wave step of the smallest ball (clump members included); stiffness = "
+                                  "YADE's GlobalStiffnessTimeStepper (each body's mass and contact "
+                                  "stiffness: a rigid clump's small balls no longer set it; docs/pack.md)")
+    balance_checkpoint_minutes: float | None = f(30.0, lo=0, lo_open=True,
+                                                 doc="wall minutes between checkpoints of the YADE balancing "
+                                                     "(a re-run of the build resumes from the last; null = none)")
+    balance_wall_minutes: float | None = f(None, lo=0,
+                                           doc="wall budget of one YADE balancing run: at the first check past "
+                                               "it the run checkpoints and stops; run the build again to resume "
+                                               "(a cluster's job limit; null = none)")
     max_overlap: float = f(0.02, lo=0, hi=1, lo_open=True,
                            doc="largest ball overlap left after balancing (x smaller radius)")
     relax_max_iter: int = f(20000, lo=1, doc="step limit of one geometric overlap relaxation")
@@ -294,6 +306,9 @@ class SampleConfig:
                                       doc="compacted: relative radius growth per balance_check_every steps")
     compaction_patience: int = f(30, lo=1, doc="compacted: checks without growth = jammed")
     compaction_max_iter: int = f(200000, lo=1, doc="compacted: step limit of the growth")
+    compaction_check_advice: bool = f(True, doc="compacted: on a jam, build the advised targets until one "
+                                                "compacts (up to 4 more compactions); false: report the "
+                                                "lowest porosity and an unchecked advice (paper-scale boxes)")
 
 
 @dataclass

@@ -24,5 +24,9 @@ class YadeTimeout(YadeError):
     """A YADE run exceeded its time limit."""
 
 
+class YadeStopped(YadeError):
+    """A YADE run stopped at its wall-time budget after writing a checkpoint: run it again."""
+
+
 class DivergenceError(YadeError):
     """A simulation reported divergence (NaN, energy blow-up, balls leaving the box)."""

@@ -38,7 +38,7 @@ def test_contract_imports_only_stdlib_and_numpy():
     tree = ast.parse((SCRIPTS / "srm_contract.py").read_text())
     names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
-    assert names <= {"__future__", "math", "numpy"}
+    assert names <= {"__future__", "math", "numpy", "hashlib", "json"}  # hashlib, json: balance_digest
 
 
 def test_yade_scripts_read_no_defaults():

@@ -121,3 +121,19 @@ def test_compaction_below_reach_names_the_lowest_porosity_and_advice_builds(tmp_
     build_sample(cfg, gs, tmp_path / "b", seed=2, balance=balance_sample)
     meta = json.loads((tmp_path / "b" / "sample.json").read_text())
     assert abs(meta["porosity_paper"] - advice) <= 0.002
+
+
+def test_compaction_below_reach_without_the_advice_check_reports_the_lowest_only(tmp_path):
+    # a paper-scale box: each advice check is another compaction of hours (compaction_check_advice)
+    cfg, gs = _small("compacted", 0.36)
+    cfg.sample.compaction_patience = 15
+    cfg.sample.compaction_check_advice = False
+    with pytest.raises(CompactionJammed, match=r"not checked: sample.compaction_check_advice is false") as e:
+        build_sample(cfg, gs, tmp_path, seed=2, balance=balance_sample)
+    lowest = float(re.search(r"porosity (0\.\d+)\. ", str(e.value)).group(1))
+    first = float(re.search(r"soil.target_porosity >= (0\.\d+)", str(e.value)).group(1))
+    assert 0.36 < lowest < first <= lowest + 2 * 0.005 + 1e-9  # the 0.005 grid step above lowest + 0.005
+    rec = json.loads((tmp_path / "compaction.json").read_text())
+    assert rec["advice_status"] == "not checked" and rec["porosity_advised"] is None
+    assert rec["porosity_lowest_reached"] == pytest.approx(e.value.lowest)
+    assert not (tmp_path / "balance_advice").exists()

@@ -26,6 +26,7 @@ SOIL = -1
 EXIT_OK = 0
 EXIT_BAD_RUN_DIR = 2
 EXIT_DIVERGED = 3
+EXIT_STOPPED = 4  # stopped at its wall-time budget with a checkpoint: run again to resume
 
 PROGRESS_PREFIX = "SRMYADE_PROGRESS"
 
@@ -119,7 +120,12 @@ BALANCE_SPEC = {"spec_version": (), "test": (), "sample": (), "box_diameter": ()
                 "max_iter": (), "unbalanced_force": (), "max_overlap": (), "check_every": (),
                 "timestep_safety": (), "wall_segments": (), "rest_displacement": (),
                 "mode": (), "young_soil": (), "grow_rate": (), "grow_stress_limit": (),
-                "grow_patience": (), "grow_max_iter": ()}
+                "grow_patience": (), "grow_max_iter": (),
+                # checkpoints of a long balancing (balance.py --resume): minutes or null
+                "checkpoint_minutes": (), "wall_minutes": (),
+                "timestep_rule": ()}  # pwave or stiffness
+#: keys of a balance spec that do not change its result (left out of balance_digest)
+BALANCE_RUN_KEYS = ("checkpoint_minutes", "wall_minutes")
 SCHEMAS = {"dst": DST_SPEC, "ucs": UCS_SPEC, "balance": BALANCE_SPEC}
 
 
@@ -188,6 +194,24 @@ def check_arrays(files, path: str, need=BALL_ARRAYS + BOX_ARRAYS) -> None:
     if miss:
         raise SpecError("%s lacks arrays %s; rebuild the sample with `srmyade build`"
                         % (path, ", ".join(miss)))
+
+
+def balance_digest(spec: dict, sample_path: str) -> str:
+    """SHA-256 of a balance spec (less :data:`BALANCE_RUN_KEYS`) and of the arrays of its
+    ``sample.npz`` (names, dtypes, shapes, bytes; not the zip's time stamps): a balancing
+    checkpoint resumes only the run that wrote it."""
+    import hashlib
+    import json
+
+    h = hashlib.sha256()
+    kept = {k: v for k, v in spec.items() if k not in BALANCE_RUN_KEYS}
+    h.update(json.dumps(kept, sort_keys=True).encode())
+    with np.load(sample_path) as z:
+        for name in sorted(z.files):
+            a = np.ascontiguousarray(z[name])
+            h.update(("%s|%s|%s|" % (name, a.dtype.str, a.shape)).encode())
+            h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def block_members(owner):

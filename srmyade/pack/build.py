@@ -614,17 +614,25 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                                       **jam_record))
                 _log.info("compaction jammed: lowest porosity reached %.4f (compaction.json); "
                           "checking an advised target", e.lowest)
-                e.advice = advise_compaction(blocks, cfg, seed, e.lowest, balance,
-                                             out / "balance_advice")
-                t_stage = _stage_done(stages, "compaction_advice", t_stage)
-                e.args = (str(e) + ". " + (
-                    f"Set soil.target_porosity >= {e.advice:.3f} (checked: a build at that target "
-                    "compacts to full size)" if e.advice is not None else
-                    f"No target up to {ADVICE_TRIES} steps of {ADVICE_STEP:g} above it compacted") +
-                    ", or raise sample.compaction_stress_kpa, or use smaller soil balls",)
+                if cfg.sample.compaction_check_advice:
+                    e.advice = advise_compaction(blocks, cfg, seed, e.lowest, balance,
+                                                 out / "balance_advice")
+                    t_stage = _stage_done(stages, "compaction_advice", t_stage)
+                    status = "checked"
+                    e.args = (str(e) + ". " + (
+                        f"Set soil.target_porosity >= {e.advice:.3f} (checked: a build at that target "
+                        "compacts to full size)" if e.advice is not None else
+                        f"No target up to {ADVICE_TRIES} steps of {ADVICE_STEP:g} above it compacted") +
+                        ", or raise sample.compaction_stress_kpa, or use smaller soil balls",)
+                else:  # each check is a whole compaction again: hours at the paper's scale
+                    status = "not checked"
+                    first = math.ceil(round((e.lowest + ADVICE_STEP) / ADVICE_STEP, 6)) * ADVICE_STEP
+                    e.args = (str(e) + f". Try soil.target_porosity >= {first:.3f} (not checked: "
+                              "sample.compaction_check_advice is false), or raise sample.compaction_stress_kpa, "
+                              "or use smaller soil balls",)
                 write_json(out / "compaction.json",
                            provenance(cfg, stage="build", seed=seed, error=str(e),
-                                      porosity_advised=e.advice, advice_status="checked",
+                                      porosity_advised=e.advice, advice_status=status,
                                       **jam_record))
                 raise
         else:

@@ -117,6 +117,9 @@ sample:                     # Section 4.1
   balance_rest_displacement: 1.0e-3  # at rest when no ball moved more than this x r_min per check
   balance_skip_buried: true  # block balls buried in their clump are left out of the balancing
   balance_buried_depth: 0.5  # x the block's largest ball radius below its surface (docs/pack.md)
+  balance_timestep: pwave    # pwave: 0.5 x P-wave step of the smallest ball; stiffness: per body (docs/pack.md §4)
+  balance_checkpoint_minutes: 30.0  # YADE balancing checkpoint every 30 wall minutes; a re-run resumes
+  balance_wall_minutes: null # wall budget of one balancing run (checkpoint + stop; re-run resumes)
   max_overlap: 0.02          # overlap / smaller radius allowed after balancing (soil-soil, soil-block, walls)
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
   compaction_stress_kpa: 5.0 # compacted: growth waits while the packing's mean stress is above this
@@ -124,6 +127,7 @@ sample:                     # Section 4.1
   compaction_growth_rate: 0.002 # compacted: radius growth per balance_check_every steps (4x when loose)
   compaction_patience: 30    # compacted: checks without growth = jammed
   compaction_max_iter: 200000  # compacted: step limit of the growth
+  compaction_check_advice: true  # compacted: a jam builds the advised targets (false: report, unchecked)
 
 materials:                  # Tables 3 and 4
   profile: calibrated       # block from srmyade/presets/calibrated_block.yaml (calibrate block),

@@ -2,6 +2,7 @@
 YADE, the pack stage only produces arrays (``pack.build_sample(..., balance=balance_sample)``)."""
 from __future__ import annotations
 
+import json
 import shutil
 from importlib import resources
 from pathlib import Path
@@ -9,12 +10,42 @@ from pathlib import Path
 import numpy as np
 
 from srmyade.pack.shell import buried_balls, clump_mass_scale
+from srmyade.progress import get_logger
 from srmyade.provenance import write_json
 from srmyade.run.materials import young_from_pfc
 from srmyade.run.yade_runner import run_yade
 from srmyade.yade_scripts import srm_contract as contract
 
-__all__ = ["balance_sample"]
+__all__ = ["balance_sample", "resume_args"]
+
+_log = get_logger(__name__)
+CHECKPOINT = "balance_checkpoint.npz"  # written by yade_scripts/balance.py
+
+
+def resume_args(work_dir, spec: dict) -> list[str]:
+    """``["--resume"]`` when ``work_dir`` holds a balancing checkpoint of this very spec and
+    sample (:func:`srm_contract.balance_digest`), else ``[]``; a checkpoint of another spec or
+    sample (a changed config, seed or generation) is removed with a warning, as it cannot be
+    resumed. Call after ``balance_spec.json`` and ``sample.npz`` are written."""
+    path = Path(work_dir) / CHECKPOINT
+    if not path.is_file():
+        return []
+    try:
+        with np.load(path) as z:
+            state = json.loads(str(z["state_json"]))
+    except (OSError, ValueError, KeyError) as exc:
+        _log.warning("%s is unreadable (%s): the balancing starts afresh", path, exc)
+        path.unlink()
+        return []
+    digest = contract.balance_digest(spec, str(Path(work_dir) / spec["sample"]))
+    if state.get("digest") != digest:
+        _log.warning("%s belongs to another balancing (its spec or sample differs): removed, the balancing "
+                     "starts afresh", path)
+        path.unlink()
+        return []
+    _log.info("resuming the YADE balancing from %s: step %d, %s phase, %.0f s of YADE wall time before",
+              path, state["iter"], state["phase"], state["wall_s"])
+    return ["--resume"]
 
 
 def _kabsch(a, b):
@@ -46,6 +77,11 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     interactions) is within ``sample.max_overlap`` and the unbalanced force below
     ``sample.balance_unbalanced_force``, or at ``sample.balance_max_iter``. After the geometric
     relaxation this is a check that the sample rests under the test stiffness.
+
+    Long runs checkpoint (``sample.balance_checkpoint_minutes``) into ``work_dir``; a call on the
+    same arrays and config resumes from the last checkpoint (:func:`resume_args`), so a build
+    killed or stopped at ``sample.balance_wall_minutes`` (:class:`srmyade.errors.YadeStopped`)
+    goes on where it was when run again with the same output directory.
     """
     work = Path(work_dir)
     work.mkdir(parents=True, exist_ok=True)
@@ -82,10 +118,12 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
         "young_soil": (young_from_pfc(m.soil.young_mpa * 1e6) if mode == "paper"
                        else young_from_pfc(e_star * 1e6)),
         "grow_rate": sc.compaction_growth_rate, "grow_stress_limit": sc.compaction_stress_kpa * 1e3,
-        "grow_patience": sc.compaction_patience, "grow_max_iter": sc.compaction_max_iter}
+        "grow_patience": sc.compaction_patience, "grow_max_iter": sc.compaction_max_iter,
+        "checkpoint_minutes": sc.balance_checkpoint_minutes, "wall_minutes": sc.balance_wall_minutes,
+        "timestep_rule": sc.balance_timestep}
     write_json(work / "balance_spec.json", contract.check_spec(spec))
     summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
-                       timeout_s=cfg.dst.timeout_s)
+                       timeout_s=cfg.dst.timeout_s, args=resume_args(work, spec))
     summary.update(n_balls_buried_skipped=int(buried.sum()),
                    buried_depth_over_rmax=sc.balance_buried_depth if skip else None)
     new = arrays["ball_pos"].copy()

@@ -24,7 +24,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from srmyade.errors import DivergenceError, YadeError, YadeNotFound, YadeTimeout
+from srmyade.errors import DivergenceError, YadeError, YadeNotFound, YadeStopped, YadeTimeout
 from srmyade.progress import get_logger, progress
 from srmyade.yade_scripts import srm_contract as contract
 
@@ -123,8 +123,9 @@ def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 
 
     Raises
     ------
-    YadeNotFound, YadeTimeout, DivergenceError, YadeError
-        Missing executable, timeout, a run reporting divergence, or any other failure; the
+    YadeNotFound, YadeTimeout, YadeStopped, DivergenceError, YadeError
+        Missing executable, timeout, a run stopped at its own wall budget (checkpoint left), a
+        run reporting divergence, or any other failure; the
         message names the run directory and carries the log tail.
     """
     run_dir = Path(run_dir).resolve()
@@ -201,6 +202,10 @@ def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 
         raise DivergenceError(f"YADE run in {run_dir} diverged "
                               f"({summary.get('reason', 'see log')}); reduce the time step "
                               f"(dst.timestep_safety) or the shear velocity. Log tail ({log_path}):\n{tail}")
+    if rc == contract.EXIT_STOPPED:
+        raise YadeStopped(f"YADE run in {run_dir} stopped at its wall-time budget after step "
+                          f"{summary.get('iterations_run', '?')} and left {summary.get('checkpoint', 'a checkpoint')}; "
+                          f"run the same command again to resume. Log: {log_path}")
     if rc != 0:
         raise YadeError(f"YADE exited with code {rc} in {run_dir}. Log tail ({log_path}):\n{tail}")
     summary = dict(summary, returncode=rc, log=str(log_path), wall_time_runner_s=round(wall, 3))
