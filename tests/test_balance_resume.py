@@ -52,8 +52,10 @@ def _check_every(cfg) -> int:
 
 
 @pytest.mark.yade
-def test_compaction_stopped_and_resumed_ends_where_the_uninterrupted_run_ends(tmp_path):
+@pytest.mark.parametrize("rule", ["pwave", "stiffness"])
+def test_compaction_stopped_and_resumed_ends_where_the_uninterrupted_run_ends(tmp_path, rule):
     arrays, cfg = _arrays_of("compacted", 0.45, tmp_path)
+    cfg.sample.balance_timestep = rule
     c = _check_every(cfg)
     cfg.sample.compaction_max_iter = 1 + 2 * c  # the growth ends after two checks (then: jammed)
     ref, ref_summary = balance_sample(arrays, cfg, tmp_path / "straight")
@@ -69,7 +71,7 @@ def test_compaction_stopped_and_resumed_ends_where_the_uninterrupted_run_ends(tm
     # bodies, soil radii and contacts put back: the resumed second leg moves the balls as the
     # uninterrupted one does, to within a small part of the leg's own motion
     leg, diff = _leg_and_difference(tmp_path, at_stop, out, ref)
-    print("compaction: leg motion %.3g m, resumed - uninterrupted %.3g m" % (leg, diff))
+    print("compaction (%s): leg motion %.3g m, resumed - uninterrupted %.3g m" % (rule, leg, diff))
     assert diff < 1e-9 * leg  # measured 1e-15 m of 7e-4 m: the frictionless leg is replayed exactly
 
 

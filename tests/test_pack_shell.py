@@ -148,7 +148,8 @@ def test_a_block_whose_pores_a_soil_ball_could_enter_keeps_every_ball(ball_spher
 def _fake_yade(moves):
     """A stand-in for run_yade: moves each block's sent balls by a known rigid motion and every
     soil ball by a constant, and writes balanced.npz as balance.py does."""
-    def run(work, *, script, threads, timeout_s):
+    def run(work, *, script, threads, timeout_s, args=()):
+        assert list(args) == []  # no checkpoint in a fresh work directory: not a resume
         z = np.load(work / "sample.npz")
         pos, own = z["ball_pos"].copy(), z["ball_owner"]
         for k, (R, t) in moves.items():

@@ -4,6 +4,7 @@ ball, the block pose and its fractures moved by the same translation, untouched 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from srmyade.pack.build import _push_blocks_off_walls
 from srmyade.pack.relax import overlap_stats
@@ -36,3 +37,34 @@ def test_blocks_pressed_into_the_side_wall_and_floor_are_moved_back_rigidly():
     assert d[own == 0][0][0] < 0 and d[own == 1][0][2] > 0  # inward, upward
     assert np.all(d[own == 2] == 0) and np.all(d[own < 0] == 0)
     assert np.allclose(arrays["frac_center_world"][1], [0, 0.02, 0.04])
+
+
+def test_a_full_size_compaction_with_blocks_pressed_together_is_refused_with_the_next_target():
+    from srmyade.config import load_config
+    from srmyade.pack.build import CompactionJammed, CompactionOverlapping, _after_compaction
+
+    R, H, r = 0.06, 0.08, 1e-3
+    # two blocks whose balls press into each other by 3 % of r (the D/20 demo's 2.9 % under the
+    # stiffness step at a target 0.001 above its jam), one free soil ball; nothing at a wall
+    pos = np.array([[0.0, 0, 0.04], [2 * r - 0.03 * r, 0, 0.04], [0.0, 0.02, 0.04]])
+    own = np.array([0, 1, -1])
+    arrays = {"ball_pos": pos, "ball_radius": np.full(3, r), "ball_owner": own, "box_diameter": 2 * R,
+              "box_height": H, "box_floor_z": 0.0, "block_pos": pos[:2].copy(), "frac_block": np.zeros(0, int),
+              "frac_center_world": np.zeros((0, 3)), "ball_in_void": np.zeros(3, bool)}
+    cfg = load_config("demo")
+    cfg.soil.target_porosity = 0.470
+    summary = {"jammed": False, "status": "max_iter", "alpha_reached": 1.0}
+    balanced = dict(arrays, ball_pos=pos.copy(), ball_radius=np.full(3, r))
+    try:
+        _after_compaction(arrays, balanced, summary, cfg, seed=1)
+    except CompactionOverlapping as e:
+        assert isinstance(e, CompactionJammed)  # the build's jam handling (record, advice) applies
+        assert "block_block 3.00 %" in str(e) and "too close to what the compaction reaches" in str(e)
+        v_box = np.pi * R ** 2 * H
+        assert e.lowest == pytest.approx(1 - 3 * 4 / 3 * np.pi * r ** 3 / v_box, rel=1e-12)
+    else:
+        raise AssertionError("a sample with blocks pressed 3 % into each other was accepted")
+    # within the tolerance: accepted as it is
+    ok = dict(arrays, ball_pos=np.array([[0.0, 0, 0.04], [2 * r - 0.01 * r, 0, 0.04], [0.0, 0.02, 0.04]]))
+    out = _after_compaction(ok, dict(ok), dict(summary, status="converged"), cfg, seed=1)
+    assert np.allclose(out["ball_pos"], ok["ball_pos"])

@@ -385,8 +385,9 @@ def advise_compaction(blocks: BlockSet, cfg, seed: int, lowest: float, balance: 
     """The smallest ``soil.target_porosity`` on a 0.005 grid above ``lowest`` that compacts.
 
     Like :func:`advise_porosity` for ``soil.protocol: compacted``: each candidate is built as
-    ``build_sample`` would build it (same block models and seed, the YADE growth included);
-    a candidate that jams moves the next one above the porosity it reached.
+    ``build_sample`` would build it (same block models and seed, the YADE growth included, and
+    the overlap check of the grown sample); a candidate that jams, or grows but does not rest
+    within the overlap tolerance (:class:`CompactionOverlapping`), moves the next one above.
     """
     import copy
 
@@ -423,6 +424,12 @@ class CompactionJammed(InputError):
         super().__init__(message)
         self.lowest = lowest
         self.advice: float | None = None
+
+
+class CompactionOverlapping(CompactionJammed):
+    """``compacted``: the soil reached full size, but the sample does not come to rest within the
+    overlap tolerance (blocks pressed together or into the walls): the target sits just above
+    what the compaction reaches. ``lowest`` is the target's porosity; the advice starts above it."""
 
 
 def _push_blocks_off_walls(arrays: dict, tol: float) -> int:
@@ -504,6 +511,14 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
     summary["overlap_after"] = st
     summary["check_passed"] = summary.get("status") == "converged"
     summary["positions_used"] = "yade"
+    left = _overlap_violations(st, cfg.sample.max_overlap, cfg.sample.max_overlap)
+    if left:  # full size, but pressed together: a target just above what the growth reaches
+        raise CompactionOverlapping(
+            f"target porosity {cfg.soil.target_porosity:.3f} is too close to what the compaction reaches: "
+            f"the soil grew to full size (porosity {por_reached:.3f}), but after the rest check "
+            f"({summary.get('status')}, sample.balance_max_iter = {cfg.sample.balance_max_iter}) "
+            f"{', '.join(left)} remain beyond sample.max_overlap = {100 * cfg.sample.max_overlap:g} %",
+            por_reached)
     return bal
 
 
