@@ -84,7 +84,7 @@ def _leg_and_difference(tmp_path, at_stop, out, ref):
 
 
 @pytest.mark.yade
-def test_frictional_balancing_stopped_and_resumed_ends_near_the_uninterrupted_run(tmp_path):
+def test_frictional_balancing_stopped_and_resumed_ends_near_the_uninterrupted_run(tmp_path, monkeypatch):
     # the paper protocol's overlapping assembly: far from rest for many checks, friction on
     arrays, cfg = _arrays_of("paper", 0.40, tmp_path)
     c = _check_every(cfg)
@@ -100,6 +100,19 @@ def test_frictional_balancing_stopped_and_resumed_ends_near_the_uninterrupted_ru
     # 160 %, the clumps' angular momentum dropped 44 %)
     leg, diff = _leg_and_difference(tmp_path, at_stop, out, ref)
     print("frictional: leg motion %.3g m, resumed - uninterrupted %.3g m" % (leg, diff))
+    # run again on the finished work directory: the balancing is reused, YADE is not started
+    import srmyade.run.balance as bal
+
+    def no_yade(*args, **kwargs):
+        raise AssertionError("YADE started for a balancing already finished")
+
+    monkeypatch.setattr(bal, "run_yade", no_yade)
+    again, again_summary = balance_sample(arrays, cfg, tmp_path / "resumed")
+    assert again_summary["reused"] is True and again_summary["iterations_run"] == summary["iterations_run"]
+    np.testing.assert_array_equal(again["ball_pos"], out["ball_pos"])
+    cfg.sample.balance_max_iter = 3 * c  # another spec: not reused
+    with pytest.raises(AssertionError, match="YADE started"):
+        balance_sample(arrays, cfg, tmp_path / "resumed")
     assert diff < 0.02 * leg
     # a few wall-facet contacts YADE's functor will not rebuild at a facet's edge: made afresh
     assert 0 <= summary["contacts_not_rebuilt"] < 0.01 * len(out["ball_pos"])
@@ -128,9 +141,12 @@ def test_a_checkpoint_resumes_only_its_own_spec_and_sample(tmp_path):
              ball_owner=-np.ones(3, int))
     assert resume_args(work, spec) == []  # another sample: removed
     assert not (work / CHECKPOINT).exists()
-    (work / CHECKPOINT).write_bytes(b"not an npz")
-    assert resume_args(work, spec) == []  # unreadable: removed, fresh start
-    assert not (work / CHECKPOINT).exists()
+    for bad in (b"not an npz", b""):  # unreadable (a truncated zip, an empty file): removed, fresh start
+        (work / CHECKPOINT).write_bytes(bad)
+        assert resume_args(work, spec) == []
+        assert not (work / CHECKPOINT).exists()
+    np.savez(work / CHECKPOINT, ball_pos=np.zeros((3, 3)))  # no state: not a checkpoint of ours
+    assert resume_args(work, spec) == [] and not (work / CHECKPOINT).exists()
 
 
 @pytest.mark.yade

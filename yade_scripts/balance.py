@@ -152,7 +152,11 @@ def timestep_rule(spec):
     (``timestep_safety`` x the step each body's mass and contact stiffnesses allow; a clump moves
     as one body of its whole mass, so its small member balls no longer set the step), capped at a
     contact-free soil ball's P-wave step."""
-    return spec["timestep_rule"]
+    rule = spec["timestep_rule"]
+    if rule not in ("pwave", "stiffness"):
+        raise contract.SpecError("balance_spec.json timestep_rule = %r: must be pwave or stiffness "
+                                 "(sample.balance_timestep)" % (rule,))
+    return rule
 
 
 # ---------------------------------------------------------------- measurements
@@ -326,6 +330,9 @@ def load_checkpoint(spec, ids, soil_density):
         lost = _put_contacts(z["contact_ids"], z["contact_phys"])
         n_contacts = len(z["contact_ids"])
     O.dt = float(state["dt"])
+    for e in O.engines:  # the stepper's own memory: its 1.05x growth limit starts from the saved step
+        if isinstance(e, GlobalStiffnessTimeStepper):
+            e.previousDt = float(state["dt"])
     LEG.update(iter0=int(state["iter"]), wall0_s=float(state["wall_s"]), resumed=int(state["resumed"]) + 1,
                saves=int(state["checkpoints"]))
     LEG["contacts_not_rebuilt"] += lost
@@ -524,6 +531,7 @@ def main():
     n_out = escaped(ids, float(spec["box_diameter"]), float(spec["box_height"]))
     np.savez("balanced.npz", ball_pos=new_pos, ball_radius=new_rad)
     out.update(young=float(spec["young"]), n_escaped=int(n_out), dt=O.dt, n_balls=int(len(ids)),
+               digest=spec["_digest"],
                wall_time_s=run_wall_s(), resumed=LEG["resumed"], checkpoints_written=LEG["saves"],
                contacts_not_rebuilt=LEG["contacts_not_rebuilt"],
                iterations_run=run_iter(),

@@ -16,7 +16,7 @@ from srmyade.run.materials import young_from_pfc
 from srmyade.run.yade_runner import run_yade
 from srmyade.yade_scripts import srm_contract as contract
 
-__all__ = ["balance_sample", "resume_args"]
+__all__ = ["balance_sample", "finished_balance", "resume_args"]
 
 _log = get_logger(__name__)
 CHECKPOINT = "balance_checkpoint.npz"  # written by yade_scripts/balance.py
@@ -30,11 +30,14 @@ def resume_args(work_dir, spec: dict) -> list[str]:
     path = Path(work_dir) / CHECKPOINT
     if not path.is_file():
         return []
-    try:
+    try:  # every array read: a damaged one would fail YADE's resume on every re-run
         with np.load(path) as z:
+            for name in z.files:
+                z[name]
             state = json.loads(str(z["state_json"]))
-    except (OSError, ValueError, KeyError) as exc:
-        _log.warning("%s is unreadable (%s): the balancing starts afresh", path, exc)
+        state["digest"], state["iter"], state["phase"], state["wall_s"]
+    except Exception as exc:  # empty, truncated, bad CRC, not ours: nothing to resume from
+        _log.warning("%s is unreadable (%s: %s): the balancing starts afresh", path, type(exc).__name__, exc)
         path.unlink()
         return []
     digest = contract.balance_digest(spec, str(Path(work_dir) / spec["sample"]))
@@ -55,6 +58,24 @@ def _kabsch(a, b):
     d = np.sign(np.linalg.det(vt.T @ u.T))
     R = vt.T @ np.diag([1, 1, d]) @ u.T
     return R, cb - R @ ca
+
+
+def finished_balance(work_dir, spec: dict) -> dict | None:
+    """The YADE summary of a balancing already finished in ``work_dir`` for this very spec and
+    sample (``summary.json`` with the same :func:`srm_contract.balance_digest`, not stopped or
+    diverged, and its ``balanced.npz``), with ``reused: true``; else None. A build run again after
+    a later stage failed (an advice check stopped, a kill after the growth) does not redo it."""
+    work = Path(work_dir)
+    try:
+        summary = json.loads((work / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if (not isinstance(summary, dict) or summary.get("status") in ("stopped", "diverged")
+            or not (work / "balanced.npz").is_file()
+            or summary.get("digest") != contract.balance_digest(spec, str(work / spec["sample"]))):
+        return None
+    _log.info("reusing the finished YADE balancing in %s (same spec and sample)", work)
+    return dict(summary, reused=True)
 
 
 def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
@@ -81,7 +102,8 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
     Long runs checkpoint (``sample.balance_checkpoint_minutes``) into ``work_dir``; a call on the
     same arrays and config resumes from the last checkpoint (:func:`resume_args`), so a build
     killed or stopped at ``sample.balance_wall_minutes`` (:class:`srmyade.errors.YadeStopped`)
-    goes on where it was when run again with the same output directory.
+    goes on where it was when run again with the same output directory; a balancing already
+    finished there for the same spec and sample is reused (:func:`finished_balance`).
     """
     work = Path(work_dir)
     work.mkdir(parents=True, exist_ok=True)
@@ -122,8 +144,10 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
         "checkpoint_minutes": sc.balance_checkpoint_minutes, "wall_minutes": sc.balance_wall_minutes,
         "timestep_rule": sc.balance_timestep}
     write_json(work / "balance_spec.json", contract.check_spec(spec))
-    summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
-                       timeout_s=cfg.dst.timeout_s, args=resume_args(work, spec))
+    summary = finished_balance(work, spec)
+    if summary is None:
+        summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
+                           timeout_s=cfg.dst.timeout_s, args=resume_args(work, spec))
     summary.update(n_balls_buried_skipped=int(buried.sum()),
                    buried_depth_over_rmax=sc.balance_buried_depth if skip else None)
     new = arrays["ball_pos"].copy()
