@@ -124,7 +124,11 @@ def test_a_checkpoint_resumes_only_its_own_spec_and_sample(tmp_path):
     np.savez(work / "sample.npz", ball_pos=np.zeros((3, 3)), ball_radius=np.ones(3), ball_owner=-np.ones(3, int))
     spec = {"sample": "sample.npz", "mode": "grow", "grow_rate": 0.002, "checkpoint_minutes": 30.0,
             "wall_minutes": None}
-    assert resume_args(work, spec) == []  # no checkpoint: a fresh run
+
+    def resume(spec_):  # as balance_sample calls it: the digest of the spec and the sample on disk
+        return resume_args(work, contract.balance_digest(spec_, str(work / "sample.npz")))
+
+    assert resume(spec) == []  # no checkpoint: a fresh run
 
     def write_checkpoint(digest):
         np.savez(work / CHECKPOINT, ball_pos=np.zeros((3, 3)),
@@ -132,21 +136,21 @@ def test_a_checkpoint_resumes_only_its_own_spec_and_sample(tmp_path):
 
     write_checkpoint(contract.balance_digest(spec, str(work / "sample.npz")))
     # the run keys (checkpoint cadence, wall budget) do not change the result: still resumed
-    assert resume_args(work, dict(spec, checkpoint_minutes=5.0, wall_minutes=60.0)) == ["--resume"]
+    assert resume(dict(spec, checkpoint_minutes=5.0, wall_minutes=60.0)) == ["--resume"]
     assert (work / CHECKPOINT).exists()
-    assert resume_args(work, dict(spec, grow_rate=0.004)) == []  # another spec: removed
+    assert resume(dict(spec, grow_rate=0.004)) == []  # another spec: removed
     assert not (work / CHECKPOINT).exists()
     write_checkpoint(contract.balance_digest(spec, str(work / "sample.npz")))
     np.savez(work / "sample.npz", ball_pos=np.zeros((3, 3)), ball_radius=np.full(3, 1.0 + 1e-9),
              ball_owner=-np.ones(3, int))
-    assert resume_args(work, spec) == []  # another sample: removed
+    assert resume(spec) == []  # another sample: removed
     assert not (work / CHECKPOINT).exists()
     for bad in (b"not an npz", b""):  # unreadable (a truncated zip, an empty file): removed, fresh start
         (work / CHECKPOINT).write_bytes(bad)
-        assert resume_args(work, spec) == []
+        assert resume(spec) == []
         assert not (work / CHECKPOINT).exists()
     np.savez(work / CHECKPOINT, ball_pos=np.zeros((3, 3)))  # no state: not a checkpoint of ours
-    assert resume_args(work, spec) == [] and not (work / CHECKPOINT).exists()
+    assert resume(spec) == [] and not (work / CHECKPOINT).exists()
 
 
 @pytest.mark.yade

@@ -244,12 +244,15 @@ def _dynamic_state(bodies):
 
 
 def _put_state(bodies, z, prefix):
+    # each array read once: z[name] of an npz decompresses the whole array again at every access
+    pos, vel, ang, mom, axis, angle = (np.asarray(z[prefix + k]) for k in
+                                       ("pos", "vel", "angvel", "angmom", "axis", "angle"))
     for k, b in enumerate(bodies):
-        b.state.pos = tuple(z[prefix + "pos"][k])
-        b.state.vel = tuple(z[prefix + "vel"][k])
-        b.state.angVel = tuple(z[prefix + "angvel"][k])
-        b.state.angMom = tuple(z[prefix + "angmom"][k])
-        b.state.ori = Quaternion(tuple(z[prefix + "axis"][k]), float(z[prefix + "angle"][k]))
+        b.state.pos = tuple(pos[k])
+        b.state.vel = tuple(vel[k])
+        b.state.angVel = tuple(ang[k])
+        b.state.angMom = tuple(mom[k])
+        b.state.ori = Quaternion(tuple(axis[k]), float(angle[k]))
 
 
 def _contacts():

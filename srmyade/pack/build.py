@@ -391,7 +391,7 @@ def advise_compaction(blocks: BlockSet, cfg, seed: int, lowest: float, balance: 
     """
     import copy
 
-    target = math.ceil(round((lowest + ADVICE_STEP) / ADVICE_STEP, 6)) * ADVICE_STEP
+    target = _first_compaction_target(lowest)
     for k in range(ADVICE_TRIES):
         trial = copy.deepcopy(cfg)
         trial.soil.target_porosity = round(target, 6)
@@ -406,6 +406,11 @@ def advise_compaction(blocks: BlockSet, cfg, seed: int, lowest: float, balance: 
         except InputError:
             return None
     return None
+
+
+def _first_compaction_target(lowest: float) -> float:
+    """The first ``soil.target_porosity`` on the advice grid at least one step above ``lowest``."""
+    return math.ceil(round((lowest + ADVICE_STEP) / ADVICE_STEP, 6)) * ADVICE_STEP
 
 
 def _advice_text(advice: float | None, lowest: float) -> str:
@@ -641,7 +646,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                         ", or raise sample.compaction_stress_kpa, or use smaller soil balls",)
                 else:  # each check is a whole compaction again: hours at the paper's scale
                     status = "not checked"
-                    first = math.ceil(round((e.lowest + ADVICE_STEP) / ADVICE_STEP, 6)) * ADVICE_STEP
+                    first = _first_compaction_target(e.lowest)
                     e.args = (str(e) + f". Try soil.target_porosity >= {first:.3f} (not checked: "
                               "sample.compaction_check_advice is false), or raise sample.compaction_stress_kpa, "
                               "or use smaller soil balls",)

@@ -22,11 +22,11 @@ _log = get_logger(__name__)
 CHECKPOINT = "balance_checkpoint.npz"  # written by yade_scripts/balance.py
 
 
-def resume_args(work_dir, spec: dict) -> list[str]:
+def resume_args(work_dir, digest: str) -> list[str]:
     """``["--resume"]`` when ``work_dir`` holds a balancing checkpoint of this very spec and
-    sample (:func:`srm_contract.balance_digest`), else ``[]``; a checkpoint of another spec or
-    sample (a changed config, seed or generation) is removed with a warning, as it cannot be
-    resumed. Call after ``balance_spec.json`` and ``sample.npz`` are written."""
+    sample (``digest``: :func:`srm_contract.balance_digest` of the spec and the ``sample.npz``
+    written for it), else ``[]``; a checkpoint of another spec or sample (a changed config, seed
+    or generation) is removed with a warning, as it cannot be resumed."""
     path = Path(work_dir) / CHECKPOINT
     if not path.is_file():
         return []
@@ -40,7 +40,6 @@ def resume_args(work_dir, spec: dict) -> list[str]:
         _log.warning("%s is unreadable (%s: %s): the balancing starts afresh", path, type(exc).__name__, exc)
         path.unlink()
         return []
-    digest = contract.balance_digest(spec, str(Path(work_dir) / spec["sample"]))
     if state.get("digest") != digest:
         _log.warning("%s belongs to another balancing (its spec or sample differs): removed, the balancing "
                      "starts afresh", path)
@@ -60,10 +59,10 @@ def _kabsch(a, b):
     return R, cb - R @ ca
 
 
-def finished_balance(work_dir, spec: dict) -> dict | None:
+def finished_balance(work_dir, digest: str) -> dict | None:
     """The YADE summary of a balancing already finished in ``work_dir`` for this very spec and
-    sample (``summary.json`` with the same :func:`srm_contract.balance_digest`, not stopped or
-    diverged, and its ``balanced.npz``), with ``reused: true``; else None. A build run again after
+    sample (``summary.json`` with the same ``digest``, :func:`srm_contract.balance_digest`, not
+    stopped or diverged, and its ``balanced.npz``), with ``reused: true``; else None. A build run again after
     a later stage failed (an advice check stopped, a kill after the growth) does not redo it."""
     work = Path(work_dir)
     try:
@@ -72,7 +71,7 @@ def finished_balance(work_dir, spec: dict) -> dict | None:
         return None
     if (not isinstance(summary, dict) or summary.get("status") in ("stopped", "diverged")
             or not (work / "balanced.npz").is_file()
-            or summary.get("digest") != contract.balance_digest(spec, str(work / spec["sample"]))):
+            or summary.get("digest") != digest):
         return None
     _log.info("reusing the finished YADE balancing in %s (same spec and sample)", work)
     return dict(summary, reused=True)
@@ -144,10 +143,11 @@ def balance_sample(arrays: dict, cfg, work_dir) -> tuple[dict, dict]:
         "checkpoint_minutes": sc.balance_checkpoint_minutes, "wall_minutes": sc.balance_wall_minutes,
         "timestep_rule": sc.balance_timestep}
     write_json(work / "balance_spec.json", contract.check_spec(spec))
-    summary = finished_balance(work, spec)
+    digest = contract.balance_digest(spec, str(work / "sample.npz"))  # hashed once (GBs at the paper's scale)
+    summary = finished_balance(work, digest)
     if summary is None:
         summary = run_yade(work, script="balance.py", threads=cfg.dst.threads,
-                           timeout_s=cfg.dst.timeout_s, args=resume_args(work, spec))
+                           timeout_s=cfg.dst.timeout_s, args=resume_args(work, digest))
     summary.update(n_balls_buried_skipped=int(buried.sum()),
                    buried_depth_over_rmax=sc.balance_buried_depth if skip else None)
     new = arrays["ball_pos"].copy()
