@@ -296,6 +296,15 @@ class SampleConfig:
     max_overlap: float = f(0.02, lo=0, hi=1, lo_open=True,
                            doc="largest ball overlap left after balancing (x smaller radius)")
     relax_max_iter: int = f(20000, lo=1, doc="step limit of one geometric overlap relaxation")
+    relax_moving: str = f("overlapping", choices=("all", "overlapping"),
+                          doc="which soil balls a geometric relaxation moves: all; overlapping = those "
+                              "overlapping anything and their neighbours, the rest held fixed (same "
+                              "tolerance, cost of the moving balls only; docs/pack.md §7)")
+    relax_skin: float = f(3.0, lo=0, lo_open=True,
+                          doc="neighbour-list skin of a geometric relaxation, x the smallest ball radius: "
+                              "for speed (fewer list rebuilds, longer lists); it changes the order of "
+                              "the force sums, so a stalled relaxation may end in another local minimum; "
+                              "0.3 made the recorded samples")
     compaction_stress_kpa: float = f(5.0, lo=0, lo_open=True,
                                      doc="compacted: soil growth waits while the packing's mean "
                                          "stress is above this (a low confining stress)")
@@ -377,6 +386,11 @@ class DSTConfig:
     inertial_number: float = f(1e-3, lo=0, lo_open=True, doc="target inertial number of shearing")
     shear_velocity_m_s: float | None = f(None, lo=0, lo_open=True, doc="override the velocity from I")
     timestep_safety: float = f(0.5, lo=0, lo_open=True, doc="dt = this * critical time step")
+    timestep_rule: str = f("pwave", choices=("pwave", "stiffness"),
+                           doc="DST time step: pwave = timestep_safety x the P-wave step of the smallest "
+                               "ball (clump members included); stiffness = YADE's GlobalStiffnessTimeStepper "
+                               "(each body's mass and contacts: a rigid clump is one body), capped at a "
+                               "contact-free soil ball's step (docs/yade.md; not with density_scaling or MPI)")
     servo_gain: float = f(0.5, lo=0, lo_open=True)
     stress_tolerance: float = f(0.02, lo=0, lo_open=True, doc="servo band during shear (+-2 %)")
     consolidation_unbalanced: float = f(0.02, lo=0, lo_open=True)

@@ -243,6 +243,9 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
     if bad:
         raise SrmyadeError(f"--force {sorted(bad)[0]}: not a stage; stages are {', '.join(STAGES)}")
     ledger = _Ledger(out, cfg, force)
+    from srmyade.run.export import check_timestep_rule
+
+    check_timestep_rule(cfg.dst, cfg.dst.mpi_ranks)  # before hours of earlier stages
     seed = cfg.seed
     scan = scan or cfg.ct.scan
 

@@ -276,3 +276,49 @@ def test_timed_steps_measure_the_scene_and_compare_with_the_estimate(block_sampl
         run_dst(block_sample, tmp_path / "timed_mpi", variant="fractured", normal_stress_kpa=100.0,
                 cfg=_cfg(), threads=THREADS, show_progress=False, time_steps=300, mpi=2)
     assert not (tmp_path / "timed_mpi").exists()
+
+
+@pytest.fixture(scope="session")
+def fine_block_sample(tmp_path_factory):
+    """Two blocks of 0.8 mm balls among 2.4-2.5 mm soil: the clump members' P-wave step is a
+    third of the soil's."""
+    d = tmp_path_factory.mktemp("fine_block_sample")
+    make_test_sample(d, diameter=0.06, height=0.04, soil_radius=(0.0024, 0.0025),
+                     blocks=[((-0.012, 0.0, 0.02), 0.008), ((0.013, 0.0, 0.02), 0.007)],
+                     block_ball_radius=0.0008, seed=3)
+    return d
+
+
+def test_stiffness_time_step_runs_clumps_at_the_soil_step(fine_block_sample, tmp_path):
+    """dst.timestep_rule stiffness: the unbreakable variant (rigid clumps of small balls) runs at
+    the stepper's step, above the clump members' P-wave step and never above the contact-free
+    soil ball's cap; fewer steps, and the same peak and dilation as the pwave run within the
+    tolerance of these 1.2 mm runs; refused with density scaling."""
+    from srmyade.yade_scripts import srm_contract as contract
+
+    over = {"record_interval_mm": 0.1, "shear_strain": 0.02, "consolidation_unbalanced": 0.05}
+    res = {}
+    for rule in ("pwave", "stiffness"):
+        cfg = load_config("paper", overrides={"dst": dict(over, timestep_rule=rule)})
+        run_dir, summ = run_dst(fine_block_sample, tmp_path / rule, variant="unbreakable",
+                                normal_stress_kpa=200.0, cfg=cfg, threads=THREADS, show_progress=False)
+        assert summ["status"] == "ok" and summ["timestep_rule"] == rule
+        assert summ["n_clumps"] == 2 and summ["n_clumps_end"] == 2
+        res[rule] = (run_dir, summ, pd.read_csv(run_dir / "timeseries.csv"))
+    spec = json.loads((res["stiffness"][0] / "spec.json").read_text())
+    assert spec["numerics"]["timestep_rule"] == "stiffness"
+    d = np.load(fine_block_sample / "sample.npz")
+    sel = contract.select_variant(d, "unbreakable")
+    cap = 0.5 * contract.soil_timestep(sel["radius"], sel["owner"], spec["materials"])
+    pw, st = res["pwave"][1], res["stiffness"][1]
+    assert pw["timestep_mean_s"] == pytest.approx(0.5 * pw["critical_timestep_s"], rel=1e-9)
+    assert 2.0 * pw["timestep_mean_s"] < st["timestep_mean_s"] <= cap * (1 + 1e-9)
+    assert st["steps"] < 0.5 * pw["steps"]
+    assert st["peak_shear_stress_kpa"] == pytest.approx(pw["peak_shear_stress_kpa"], rel=0.10)
+    dv = [r[2].vertical_disp_mm.iloc[-1] for r in res.values()]
+    assert abs(dv[1] - dv[0]) < 0.1 * 2 * 0.0025e3  # within a tenth of a soil diameter
+    bad = load_config("paper", overrides={"dst": dict(over, timestep_rule="stiffness",
+                                                      density_scaling=True)})
+    with pytest.raises(InputError, match="density_scaling"):
+        export_dst(fine_block_sample, tmp_path / "bad", variant="unbreakable", normal_stress_kpa=200.0,
+                   cfg=bad)

@@ -185,7 +185,7 @@ def test_same_seed_same_sample(built, tmp_path):
 def test_rebuild_reuses_the_block_models_and_gives_the_same_sample(built, tmp_path, monkeypatch):
     """A second build into the same directory resumes after the block models (block_models.npz)
     and writes the identical sample; other settings or another seed rebuild them."""
-    import srmyade.pack.build as build_mod
+    import srmyade.pack.block_models as build_mod
 
     cfg, gs, out = built
     assert (out / "block_models.npz").is_file()
@@ -223,6 +223,55 @@ def test_rebuild_reuses_the_block_models_and_gives_the_same_sample(built, tmp_pa
     with np.load(cache) as z:
         key = str(z["key"])
     assert load_block_models(cache, key) is not None  # and written whole again
+
+
+def test_rebuild_reuses_the_assembly_before_the_balancing(built, tmp_path, monkeypatch):
+    """assembled.npz: a re-run skips placement, soil and relaxation and writes the identical
+    sample; a balancing-only setting keeps it, an assembly setting or a file cut short
+    assembles afresh (and gives the same sample again)."""
+    import copy
+    import shutil
+
+    import srmyade.pack.build as build_mod
+
+    cfg, gs, src = built
+    out = tmp_path / "s"
+    shutil.copytree(src, out)
+    assert (out / "assembled.npz").is_file()
+    first = load_sample(out)
+
+    def refuse(*a, **k):
+        raise AssertionError("assembled again although assembled.npz matches")
+
+    monkeypatch.setattr(build_mod, "assemble_sample", refuse)
+    cfg_b = copy.deepcopy(cfg)
+    cfg_b.sample.balance_wall_minutes = 5.0  # a balancing setting: the assembly is the same
+    cfg_b.sample.balance_check_every = 123
+    again = load_sample(build_sample(cfg_b, gs, out, seed=11, balance=False))
+    for k in first:
+        assert np.array_equal(np.asarray(first[k]), np.asarray(again[k])), k
+    meta = json.loads((out / "sample.json").read_text())
+    reused = [st for st in meta["stages"] if st.get("reused_from_cache")]
+    assert [st["stage"] for st in reused][:1] == ["placement"]
+    assert meta["porosity_after_deletion"] == pytest.approx(
+        json.loads((src / "sample.json").read_text())["porosity_after_deletion"], abs=0)
+    cfg_s = copy.deepcopy(cfg)
+    cfg_s.soil.target_porosity = 0.54  # an assembly setting
+    with pytest.raises(AssertionError, match="assembled again"):
+        build_sample(cfg_s, gs, out, seed=11, balance=False)
+    with pytest.raises(AssertionError, match="assembled again"):  # another seed
+        build_sample(cfg, gs, out, seed=12, balance=False)
+    cfg_m = copy.deepcopy(cfg)
+    cfg_m.sample.relax_moving = "overlapping"
+    with pytest.raises(AssertionError, match="assembled again"):
+        build_sample(cfg_m, gs, out, seed=11, balance=False)
+    monkeypatch.undo()
+    f = out / "assembled.npz"
+    f.write_bytes(f.read_bytes()[: f.stat().st_size // 3])
+    rebuilt = load_sample(build_sample(cfg, gs, out, seed=11, balance=False))
+    assert np.array_equal(first["ball_pos"], rebuilt["ball_pos"])
+    assert not any(st.get("reused_from_cache")
+                   for st in json.loads((out / "sample.json").read_text())["stages"])
 
 
 def test_impossible_vbp_says_what_was_reached(tmp_path):

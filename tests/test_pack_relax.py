@@ -118,3 +118,94 @@ def test_bad_input_is_rejected():
     with pytest.raises(ValueError, match="tol"):
         relax_soil(np.zeros((1, 3)), np.array([1.0]), np.zeros((0, 3)), np.zeros(0),
                    diameter=1.0, height=1.0, tol=0.0)
+
+
+def _block_and_grid_soil():
+    """A 7 x 7 x 7 lattice block (balls r 0.5) at (0, 0, 6), soil on a 1.4 grid (r 0.45, gaps
+    of 0.5) filling the cylinder D 20, H 12 outside the block, the first grid shell overlapping
+    the block by up to 0.87 of its radius, and one soil ball deep inside the block."""
+    g = (np.arange(7) - 3) * 0.98
+    xb = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T + [0.0, 0.0, 6.0]
+    rb = np.full(len(xb), 0.5)
+    s = np.arange(-6.3, 6.4, 1.4)
+    xs = np.array(np.meshgrid(s, s, s + 6.0, indexing="ij")).reshape(3, -1).T
+    rs = np.full(len(xs), 0.45)
+    inside = (np.hypot(xs[:, 0], xs[:, 1]) + rs <= 9.9) & (xs[:, 2] >= rs) & (xs[:, 2] <= 12 - rs)
+    cheb = np.max(np.abs(xs - [0.0, 0.0, 6.0]), axis=1)
+    xs, rs = xs[inside & (cheb > 3.0)], rs[inside & (cheb > 3.0)]
+    xs = np.vstack([xs, [[0.49, 0.49, 6.49]]])
+    rs = np.append(rs, 0.45)
+    return xs, rs, xb, rb
+
+
+def _all_overlaps_max(x, r, xb, rb, D, H):
+    sb = np.max((r[:, None] + rb[None, :] - cdist(x, xb)) / np.minimum(r[:, None], rb[None, :]))
+    return max(_pair_ratio_max(x, r), _wall_ratio_max(x, r, D, H), float(sb))
+
+
+def test_overlapping_mode_moves_only_the_overlapping_balls_and_meets_the_tolerance():
+    """moving="overlapping": the balls that overlap nothing stay exactly where they are, the
+    result meets the tolerance over every pair of the whole set (fixed soil included), and the
+    trapped ball escapes, as with moving="all"."""
+    xs, rs, xb, rb = _block_and_grid_soil()
+    D, H, tol = 20.0, 12.0, 0.02
+    own = np.zeros(len(xb), int)
+    start = np.max((rs[:, None] + rb[None, :] - cdist(xs, xb)) / 0.45, axis=1)
+    hit = start > 0
+    assert 30 < hit.sum() < 0.5 * len(xs) and start.max() > 0.7  # a real overlapping shell
+    res = relax_soil(xs, rs, xb, rb, diameter=D, height=H, tol=tol, seed=3, block_owner=own,
+                     moving="overlapping")
+    full = relax_soil(xs, rs, xb, rb, diameter=D, height=H, tol=tol, seed=3, block_owner=own)
+    for r_ in (res, full):
+        assert r_.converged
+        assert _all_overlaps_max(r_.pos, rs, xb, rb, D, H) <= tol + 1e-9
+        assert np.max(np.abs(r_.pos[-1] - [0.0, 0.0, 6.0])) > 3 * 0.98  # escaped the block
+    # the grid's gaps (0.5) exceed the halo: exactly the overlapping balls moved
+    assert res.n_moving == int(hit.sum()) and full.n_moving == len(xs)
+    assert np.array_equal(res.pos[~hit], xs[~hit])
+    assert np.all(np.linalg.norm(res.pos[hit] - xs[hit], axis=1) > 0)
+    assert res.max_overlap == pytest.approx(max(0.0, _all_overlaps_max(res.pos, rs, xb, rb, D, H)),
+                                            abs=1e-9)
+
+
+def test_overlapping_mode_takes_the_neighbours_along_and_reports_a_jam():
+    """A soil neighbour within the halo moves too; an overfull box is reported as with "all"
+    (every ball overlaps, so every ball moves), with the real largest overlap."""
+    xb = np.array([[0.0, 0.0, 5.0]])
+    rb = np.array([1.0])
+    xs = np.array([[1.3, 0.0, 5.0], [2.4, 0.0, 5.0], [-6.0, 0.0, 5.0]])  # overlap 0.2, gap 0.1, far
+    rs = np.array([0.5, 0.5, 0.5])
+    res = relax_soil(xs, rs, xb, rb, diameter=20.0, height=10.0, tol=0.01, moving="overlapping")
+    assert res.converged and res.n_moving == 2
+    assert np.array_equal(res.pos[2], xs[2])
+    assert _all_overlaps_max(res.pos, rs, xb, rb, 20.0, 10.0) <= 0.01 + 1e-9
+    rng = np.random.default_rng(0)
+    n = 40
+    x = np.column_stack([rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(0.5, 1.5, n)])
+    jam = relax_soil(x, np.ones(n), np.zeros((0, 3)), np.zeros(0), diameter=6.0, height=2.0,
+                     tol=0.02, max_iter=3000, seed=0, moving="overlapping")
+    assert not jam.converged and jam.n_moving == n and jam.max_overlap > 0.1
+    assert jam.max_overlap == pytest.approx(max(_pair_ratio_max(jam.pos, np.ones(n)),
+                                                _wall_ratio_max(jam.pos, np.ones(n), 6.0, 2.0)),
+                                            rel=1e-9)
+    with pytest.raises(ValueError, match="moving"):
+        relax_soil(x, np.ones(n), np.zeros((0, 3)), np.zeros(0), diameter=6.0, height=2.0,
+                   moving="some")
+
+
+def test_the_skin_changes_speed_not_the_result():
+    """relax_skin: the neighbour lists' skin changes how often they are rebuilt, not the
+    relaxation (the same steps, positions equal to rounding)."""
+    rng = np.random.default_rng(3)
+    D, H, n = 20.0, 10.0, 400
+    rr, ang = 9.5 * np.sqrt(rng.uniform(size=n)), rng.uniform(0, 2 * np.pi, n)
+    x = np.column_stack([rr * np.cos(ang), rr * np.sin(ang), rng.uniform(0.5, 9.5, n)])
+    r = rng.uniform(0.9, 1.0, n)
+    ref = relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=D, height=H, tol=0.02, seed=1)
+    for skin in (1.0, 3.0, 10.0):
+        res = relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=D, height=H, tol=0.02,
+                         seed=1, skin=skin)
+        assert res.converged and res.iterations == ref.iterations
+        assert np.max(np.abs(res.pos - ref.pos)) < 1e-9
+    with pytest.raises(ValueError, match="skin"):
+        relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=D, height=H, skin=0.0)

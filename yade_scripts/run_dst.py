@@ -165,6 +165,19 @@ def build_box(spec, sample, mat_wall, top_z):
             "R": R, "z0": z0, "zs": zs, "upper_top": z_up_top}
 
 
+def timestep_rule(spec):
+    """``numerics.timestep_rule`` (``srm_contract.TIMESTEP_RULES``), checked: ``stiffness`` needs
+    a serial run without density scaling (the front-end refuses both too)."""
+    rule = spec["numerics"]["timestep_rule"]
+    if rule not in sc.TIMESTEP_RULES:
+        raise sc.SpecError("spec.json numerics.timestep_rule = %r: use one of %s (dst.timestep_rule)"
+                           % (rule, ", ".join(sc.TIMESTEP_RULES)))
+    if rule == "stiffness" and (spec["density_scaling"]["enabled"] or WORLD.active):
+        raise sc.SpecError("numerics.timestep_rule stiffness runs serial and without density scaling "
+                           "(dst.density_scaling false, no MPI)")
+    return rule
+
+
 def build_scene(spec):
     """Materials, balls, bonds/clumps, box and engines; return the fresh :class:`DstState`."""
     sample = sc.load_variant(os.path.join(RUN_DIR, spec["sample"]), spec["variant"])
@@ -176,11 +189,15 @@ def build_scene(spec):
     balls = sc.add_balls(sample, mats, clumps=clumps)
     top_z = float(np.max(sample["pos"][:, 2] + sample["radius"])) + 0.05 * float(np.min(sample["radius"]))
     box = build_box(spec, sample, mats["wall"], top_z)
-    O.engines = sc.make_engines(spec, density_scaling=spec["density_scaling"])
-    sc.soil_block_friction(O.engines[2].physDispatcher.functors[0], mats, spec)
+    safety = float(spec["numerics"]["timestep_safety"])
     dt_crit = sc.critical_timestep(sample["radius"], sample["owner"], spec["materials"],
                                    spec["variant"])
-    O.dt = float(spec["numerics"]["timestep_safety"]) * dt_crit
+    cap = None
+    if timestep_rule(spec) == "stiffness":
+        cap = safety * sc.soil_timestep(sample["radius"], sample["owner"], spec["materials"])
+    O.engines = sc.make_engines(spec, density_scaling=spec["density_scaling"], stiffness_cap=cap)
+    sc.soil_block_friction(O.engines[2].physDispatcher.functors[0], mats, spec)
+    O.dt = safety * dt_crit if cap is None else cap
     bond_pairs = []
     if len(sample["bonds"]):
         bond_pairs = sc.make_bonds(sample["bonds"], balls["ball_ids"], spec, owner=sample["owner"],
@@ -722,6 +739,8 @@ def summary(spec, st, status, extra=None):
         "particle_steps_per_s": (st.n_balls * st.shear_steps / st.shear_wall_s
                                  if st.shear_wall_s > 0 else None),
         "timestep_s": O.dt, "critical_timestep_s": st.dt_crit,
+        "timestep_rule": spec["numerics"]["timestep_rule"],
+        "timestep_mean_s": sim_time(st) / max(1, sim_iter(st)),
         "density_scaling": dict(spec["density_scaling"], **(
             density_scaling_stats() if spec["density_scaling"]["enabled"] else {})),
         "shear_velocity_m_s": float(num["shear_velocity"]),

@@ -36,7 +36,7 @@ from yade import O, utils  # noqa: F401  (O is the YADE Omega singleton)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import srm_contract as contract  # noqa: E402  (copied beside this file into every run directory)
-from srm_contract import SOIL, VARIANTS, SpecError, critical_timestep  # noqa: E402,F401
+from srm_contract import SOIL, TIMESTEP_RULES, VARIANTS, SpecError, critical_timestep, soil_timestep  # noqa: E402,F401
 
 DIVERGED_EXIT_CODE = contract.EXIT_DIVERGED
 
@@ -145,7 +145,7 @@ def owner_lookup(ball_ids, owner, n_bodies):
     return look
 
 
-def make_engines(spec, *, with_facets=True, density_scaling=None):
+def make_engines(spec, *, with_facets=True, density_scaling=None, stiffness_cap=None):
     """The engine list: collider, dispatch for spheres/facets/walls, the two laws, Newton.
 
     Ball-ball contacts: ``Ig2_Sphere_Sphere_ScGeom6D`` + ``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys``
@@ -153,7 +153,10 @@ def make_engines(spec, *, with_facets=True, density_scaling=None):
     useIncrementalForm=True)`` (rolling resistance on every ball contact). Ball-boundary:
     FrictPhys + Cundall-Strack. Functors are only added for the body types present.
     ``density_scaling`` (the DST spec's block, ``srm_contract.DENSITY_SCALING``) adds YADE's
-    ``GlobalStiffnessTimeStepper`` with density scaling before Newton when enabled.
+    ``GlobalStiffnessTimeStepper`` with density scaling before Newton when enabled;
+    ``stiffness_cap`` (s; the ``stiffness`` time-step rule) adds one without density scaling that
+    sets ``O.dt`` to ``timestep_safety`` x the step each body's mass and contacts allow (a clump
+    as one body), never above the cap, every ``check_interval_steps`` steps.
     """
     num = spec["numerics"]
     bounds = [yade.wrapper.Bo1_Sphere_Aabb(aabbEnlargeFactor=1.0, label="bo1s"),
@@ -171,6 +174,11 @@ def make_engines(spec, *, with_facets=True, density_scaling=None):
             active=True, densityScaling=True, targetDt=float(ds["target_timestep_s"]),
             timeStepUpdateInterval=int(ds["update_interval_steps"]),
             timestepSafetyCoefficient=float(num["timestep_safety"]), label="timestepper")]
+    elif stiffness_cap is not None:
+        stepper = [yade.wrapper.GlobalStiffnessTimeStepper(
+            active=True, densityScaling=False, timeStepUpdateInterval=int(num["check_interval_steps"]),
+            timestepSafetyCoefficient=float(num["timestep_safety"]), defaultDt=float(stiffness_cap),
+            maxDt=float(stiffness_cap), label="timestepper")]
     newton = yade.wrapper.NewtonIntegrator(damping=float(num["damping"]), gravity=(0, 0, -g),
                                            label="newton")
     if ds["enabled"]:

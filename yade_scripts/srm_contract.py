@@ -95,7 +95,12 @@ DST_NUMERICS = (
     "shear_velocity_from_inertial", "inertial_number", "record_interval",
     "servo_interval_steps", "crack_interval_steps", "patch_interval_steps",
     "check_interval_steps", "ke_limit_factor", "max_inertial_number", "max_unbalanced_force",
-    "energy_check", "bare_loop_steps", "timing_steps")
+    "energy_check", "bare_loop_steps", "timing_steps", "timestep_rule")
+# numerics.timestep_rule: pwave = timestep_safety x critical_timestep (the smallest ball's
+# P-wave step, clump members included); stiffness = YADE's GlobalStiffnessTimeStepper (each
+# body's mass and contact stiffnesses: a rigid clump moves as one body), capped at
+# timestep_safety x soil_timestep
+TIMESTEP_RULES = ("pwave", "stiffness")
 DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interval_mm", "vtk")
 # YADE's own mass scaling: GlobalStiffnessTimeStepper(densityScaling=True, targetDt) +
 # NewtonIntegrator.densityScaling; bodies whose own time step is below the target get heavier
@@ -372,6 +377,21 @@ def critical_timestep(radius, owner, materials: dict, variant: str) -> float:
             e = max(float(m["young"]), e_sb)
             out = min(out, float(np.min(rad[sel])) * math.sqrt(float(m["density"]) / e))
     return out
+
+
+def soil_timestep(radius, owner, materials: dict) -> float:
+    """P-wave step of the smallest soil ball against the stiffest modulus it can meet (s): its
+    own material's, or the soil-block pair modulus when block balls are present. The step of a
+    soil ball without contacts (the ``stiffness`` rule's cap); ``critical_timestep`` of the
+    balls when there is no soil."""
+    rad, own = np.asarray(radius, float), np.asarray(owner, int)
+    soil = own == SOIL
+    if not np.any(soil):
+        return critical_timestep(rad, own, materials, "intact")
+    e = float(materials["soil"]["young"])
+    if np.any(own >= 0):
+        e = max(e, float(materials["soil_block"]["young"]))
+    return float(np.min(rad[soil])) * math.sqrt(float(materials["soil"]["density"]) / e)
 
 
 def pair_kn(young: float, r1, r2, mode: str = "pfc"):

@@ -17,3 +17,4 @@ block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6, jobs: 2}
 materials: {profile: table3}
 soil: {protocol: compacted, target_porosity: 0.475}
 dst: {threads: 1}
+sample: {relax_moving: all, relax_skin: 0.3}   # the samples recorded in docs/benchmarks.md were relaxed moving every soil ball

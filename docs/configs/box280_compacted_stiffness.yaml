@@ -16,5 +16,5 @@ generation:
 block_balls: {rmax_over_D: 0.1, rmin_over_rmax: 0.6, jobs: 2}
 materials: {profile: table3}
 soil: {protocol: compacted, target_porosity: 0.40}
-sample: {balance_timestep: stiffness, compaction_check_advice: false}
+sample: {balance_timestep: stiffness, compaction_check_advice: false, relax_moving: all, relax_skin: 0.3}  # relax_moving: as recorded
 dst: {threads: 1}

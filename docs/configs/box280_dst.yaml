@@ -13,3 +13,4 @@ dst:
   density_scaling: true
   density_scaling_factor: 2.0
   threads: 1
+sample: {relax_moving: all, relax_skin: 0.3}   # the samples recorded in docs/benchmarks.md were relaxed moving every soil ball

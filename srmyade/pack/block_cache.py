@@ -19,28 +19,29 @@ import numpy as np
 from srmyade.pack.block_balls import BlockBalls
 from srmyade.progress import get_logger
 
-__all__ = ["CACHE_NAME", "block_models_key", "save_block_models", "load_block_models"]
+__all__ = ["CACHE_NAME", "block_models_key", "save_block_models", "load_block_models", "code_digest"]
 
 _log = get_logger("pack.block_cache")
 CACHE_NAME = "block_models.npz"
 _VERSION = 2
 # the code that makes a block model: a change to any of these files changes the key
 _SOURCES = ("block_balls.py", "template.py", "shapes.py", "voids.py", "bonds.py", "fire.py",
-            "block_cache.py", "build.py")
+            "resolution.py", "stages.py", "block_cache.py", "block_models.py")
 
 
-def _code_digest() -> str:
+def code_digest(sources: tuple[str, ...]) -> str:
+    """Digest of the package version and of the files ``sources`` of ``srmyade/pack``."""
     import srmyade
 
     h = hashlib.sha256(str(getattr(srmyade, "__version__", "")).encode())
     here = Path(__file__).parent
-    for name in _SOURCES:
+    for name in sources:
         f = here / name
         h.update(name.encode() + (f.read_bytes() if f.is_file() else b""))
     return h.hexdigest()
 
 
-def _jsonable(v):
+def jsonable(v):
     if isinstance(v, np.bool_):
         return bool(v)
     if isinstance(v, np.integer):
@@ -56,7 +57,7 @@ def block_models_key(generated, bb_cfg, seed) -> str:
     """Digest of what the block models depend on: the generated shapes, scales, sizes and
     fractures, every ``block_balls`` setting, the seed (its place in the seed tree and the
     children already spawned) and the code that builds them (:data:`_SOURCES`, the version)."""
-    h = hashlib.sha256(_code_digest().encode())
+    h = hashlib.sha256(code_digest(_SOURCES).encode())
     for name in ("block_coeffs", "block_scale", "block_D_mm", "block_volume_mm3", "frac_block",
                  "frac_center", "frac_half_extents", "frac_rotation"):
         a = np.ascontiguousarray(np.asarray(getattr(generated, name)))
@@ -86,7 +87,7 @@ def save_block_models(path, models: list[BlockBalls], key: str) -> Path:
              bonds_intact=np.vstack([np.asarray(m.bonds_intact, np.int64).reshape(-1, 2)
                                      for m in models]),
              volume=np.array([m.volume for m in models], float),
-             stats=np.array([json.dumps(m.stats, default=_jsonable) for m in models]))
+             stats=np.array([json.dumps(m.stats, default=jsonable) for m in models]))
     os.replace(tmp, path)
     return path
 

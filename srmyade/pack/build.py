@@ -2,32 +2,24 @@
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from srmyade.errors import InputError, SrmyadeError
-from srmyade.pack.block_balls import BlockBalls, block_balls
-from srmyade.pack.placement import balls_outside_cylinder, place_blocks
+from srmyade.pack.assemble import assemble_sample
+from srmyade.pack.block_models import BlockSet, build_block_models
+from srmyade.pack.placement import balls_outside_cylinder
 from srmyade.pack.plots import plot_sample
-from srmyade.pack.protocol import protocol_soil
 from srmyade.pack.relax import overlap_stats, relax_soil, wall_overlaps
-from srmyade.pack.resolution import (
-    block_rmax_over_D,
-    calibrated_rmax_over_D,
-    policy_record,
-    resolution_calibrations,
-)
-from srmyade.pack.sample_io import FORMAT_VERSION, save_sample
-from srmyade.pack.shapes import RadialShape
-from srmyade.pack.soil import ball_porosity, overlap_degree, porosity_curve, soil_fill, union_porosity
-from srmyade.pack.template import template_packing
-from srmyade.pack.threshold import PorosityUnreachable, curve_feasibility, plot_threshold_curve, relaxed_threshold
-from srmyade.progress import get_logger, progress
+from srmyade.pack.resolution import calibrated_rmax_over_D, policy_record, resolution_calibrations
+from srmyade.pack.sample_io import save_sample
+from srmyade.pack.soil import ball_porosity, union_porosity
+from srmyade.pack.stages import peak_rss_mb, stage_done
+from srmyade.pack.threshold import PorosityUnreachable, plot_threshold_curve
+from srmyade.progress import get_logger
 from srmyade.provenance import provenance, write_json
 from srmyade.yade_scripts import srm_contract as contract
 
@@ -38,288 +30,6 @@ _log = get_logger("pack")
 # (arrays, cfg, work_dir) -> (balanced arrays, summary): the YADE balancing is supplied by the
 # caller (srmyade.run.balance.balance_sample); pack itself never runs YADE
 Balancer = Callable[[dict, object, Path], tuple[dict, dict]]
-_COMPACTIONS = (1.0, 0.97, 0.94, 0.91)
-
-
-def _peak_rss_mb() -> dict:
-    """Peak resident memory so far (MB) of this process and of its finished children
-    (the block-model workers)."""
-    import resource
-
-    return {"self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            "children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
-
-
-def _stage_done(stages: list, name: str, t_start: float) -> float:
-    """Append ``{stage, wall_s, peak_rss_mb}`` (the peak so far at the stage's end) to
-    ``stages``, log it, and return the time now (the next stage's start)."""
-    now = time.time()
-    mem = _peak_rss_mb()
-    stages.append({"stage": name, "wall_s": now - t_start, "peak_rss_mb": mem})
-    _log.info("stage %s: %.1f s, peak memory %.0f MB (workers %.0f MB)", name, now - t_start,
-              mem["self"], mem["children"])
-    return now
-
-
-def _seedseq(seed) -> np.random.SeedSequence:
-    return seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-
-
-@dataclass
-class BlockSet:
-    """The blocks to place: ball models (block frame, metres) and their data."""
-
-    models: list[BlockBalls]
-    D_mm: np.ndarray
-    volume_m3: np.ndarray
-    block_class: np.ndarray
-    fractures: list  # per block: list of (center, half_extents, rotation), block frame, m
-
-
-def _block_job(args) -> BlockBalls:
-    coeffs, scale, frs, D, vol, rmax_over_D, p, ss = args
-    shape = RadialShape.from_sh(coeffs, scale)
-    b = shape.r_max * 1.02
-    return block_balls(shape.contains, -np.full(3, b), np.full(3, b), r_max=rmax_over_D * D,
-                       r_min=p["rmin"] * rmax_over_D * D, porosity=p["porosity"], fractures=frs,
-                       seed=ss, volume=vol, surface_tol=0.01 * D, max_overlap=p["max_overlap"],
-                       bond_gap_over_r=p["gap"], void_rule=p["void_rule"])
-
-
-def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None,
-                       cache: Path | None = None) -> BlockSet:
-    """Ball models of every generated block, in parallel over ``bb_cfg.jobs`` processes.
-
-    Parameters
-    ----------
-    generated : GeneratedSet
-        Blocks (unit-volume SH shapes times ``block_scale`` metres) and fractures.
-    bb_cfg : BlockBallsConfig
-        ``rmax_over_D``, ``resolution_by_size`` (each block's ``r_max / D`` is its size class's,
-        :func:`srmyade.pack.resolution.block_rmax_over_D`), ``rmin_over_rmax``, ``porosity``,
-        ``bond_gap_over_r``, ``max_overlap_over_r``, ``jobs``.
-    seed : int, optional
-        Root seed; block ``k`` uses child ``k`` of ``SeedSequence(seed)``.
-    jobs : int, optional
-        Worker processes (default ``bb_cfg.jobs``).
-    cache : path, optional
-        ``block_models.npz`` (:mod:`srmyade.pack.block_cache`): models saved there from the same
-        blocks, settings and seed are reused; otherwise they are built and saved there.
-
-    Returns
-    -------
-    BlockSet
-    """
-    from srmyade.pack.block_cache import block_models_key, load_block_models, save_block_models
-
-    K = int(generated.n_blocks)
-    if K == 0:
-        raise InputError("the generated set has no blocks; check generation.gradation")
-    p = {"rmin": bb_cfg.rmin_over_rmax, "porosity": bb_cfg.porosity,
-         "max_overlap": bb_cfg.max_overlap_over_r, "gap": bb_cfg.bond_gap_over_r,
-         "void_rule": bb_cfg.fracture_void_rule}
-    seed = _seedseq(seed)
-    key = block_models_key(generated, bb_cfg, seed) if cache is not None else ""
-    cached = load_block_models(cache, key) if cache is not None else None
-    fr_of = [[] for _ in range(K)]
-    for f in range(int(generated.n_fractures)):
-        k = int(generated.frac_block[f])
-        fr_of[k].append((generated.frac_center[f], generated.frac_half_extents[f],
-                         generated.frac_rotation[f]))
-    vol = np.asarray(generated.block_volume_mm3, float) * 1e-9
-    if cached is not None and len(cached) == K:
-        models = cached
-    else:
-        models = _new_block_models(generated, bb_cfg, p, fr_of, vol, seed, jobs)
-        if cache is not None:
-            save_block_models(cache, models, key)
-    return BlockSet(models, np.asarray(generated.block_D_mm, float), vol,
-                    np.asarray(generated.block_class, int), fr_of)
-
-
-def _new_block_models(generated, bb_cfg, p: dict, fr_of: list, vol: np.ndarray, seed,
-                      jobs) -> list[BlockBalls]:
-    K = int(generated.n_blocks)
-    template_packing(float(bb_cfg.rmin_over_rmax))  # made once, before the workers fork
-    seeds = seed.spawn(K)
-    D = np.asarray(generated.block_D_mm, float) * 1e-3
-    res = block_rmax_over_D(generated.block_D_mm, bb_cfg)
-    jobs_ = [(generated.block_coeffs[k], float(generated.block_scale[k]), fr_of[k], D[k], vol[k],
-              float(res[k]), p, seeds[k]) for k in range(K)]
-    n_proc = max(1, int(jobs or bb_cfg.jobs))
-    models: list[BlockBalls] = []
-    with progress(total=K, desc="block ball models", unit="block") as bar:
-        if n_proc == 1 or K < 4:
-            for a in jobs_:
-                models.append(_block_job(a))
-                bar.update(1)
-        else:
-            with mp.get_context("fork").Pool(n_proc) as pool:
-                for m in pool.imap(_block_job, jobs_, chunksize=max(1, K // (8 * n_proc))):
-                    models.append(m)
-                    bar.update(1)
-    return models
-
-
-def _box(cfg):
-    return cfg.box.diameter_mm * 1e-3, cfg.box.height_mm * 1e-3, cfg.split_height_mm * 1e-3
-
-
-def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
-    """Place the blocks, fill with soil and delete by Eq. 20 as ``soil.protocol`` says; no YADE.
-
-    ``relaxed``: the threshold is picked on the porosity after the geometric overlap relaxation
-    (the soil positions returned are relaxed). ``paper``: the threshold that reaches the target
-    on ball volumes, positions as filled (overlaps kept). ``compacted``: that same set, shrunk
-    by ``sample.compaction_start_scale`` and relaxed; ``arrays["ball_radius_final"]`` holds the
-    full radii the YADE growth brings it to (docs/pack.md §7).
-
-    Returns
-    -------
-    arrays : dict
-        The ``sample.npz`` arrays (SI).
-    info : dict
-        Counts, VBP, porosity curve and the chosen threshold (for ``sample.json``).
-
-    Raises
-    ------
-    InputError
-        When the target VBP or the target porosity cannot be reached (the message says what
-        was reached). For the porosity it is a
-        :class:`~srmyade.pack.threshold.PorosityUnreachable` carrying ``curve`` (the rows of
-        the porosity curve) and ``runs`` (the relaxations tried).
-    """
-    Dbox, Hbox, split = _box(cfg)
-    v_box = np.pi * 0.25 * Dbox ** 2 * Hbox
-    ss_place, ss_soil, ss_relax = _seedseq(seed).spawn(3)
-    target_vbp = cfg.sample.vbp_pct / 100.0
-    stages: list = []
-    t_stage = time.time()
-    pl = place_blocks([(m.pos, m.radius) for m in blocks.models], blocks.volume_m3,
-                      diameter=Dbox, height=Hbox, target_vbp=target_vbp,
-                      max_tries=cfg.sample.max_placement_tries, seed=ss_place)
-    if pl.vbp < target_vbp - 0.01:
-        raise InputError(
-            f"random placement reached VBP {100 * pl.vbp:.1f} % of the target "
-            f"{cfg.sample.vbp_pct:.1f} % ({len(pl.index)} of {len(blocks.models)} blocks placed, "
-            f"{len(pl.failed)} found no free spot in {cfg.sample.max_placement_tries} tries); "
-            "lower sample.vbp_pct, raise sample.max_placement_tries, or generate more blocks")
-    # ---- block balls in the world
-    P, R, own, void, bonds, bonds_i = [], [], [], [], [], []
-    fc, fh, fr, fb = [], [], [], []
-    off = 0
-    for new_k, (k, t, rot) in enumerate(zip(pl.index, pl.pos, pl.rotation)):
-        m = blocks.models[k]
-        P.append(m.pos @ rot.T + t)
-        R.append(m.radius)
-        own.append(np.full(m.n, new_k))
-        void.append(m.in_void)
-        bonds.append(m.bonds + off)
-        bonds_i.append(m.bonds_intact + off)
-        for c, h, q in blocks.fractures[k]:
-            fc.append(rot @ c + t)
-            fh.append(h)
-            fr.append(rot @ q)
-            fb.append(new_k)
-        off += m.n
-    bpos, brad = np.vstack(P), np.concatenate(R)
-    bvoid, bown = np.concatenate(void), np.concatenate(own)
-    t_stage = _stage_done(stages, "placement", t_stage)
-    # ---- soil (Eq. 20 and the threshold of Fig. 13b)
-    r_s = np.asarray(cfg.soil.radius_mm, float) * 1e-3
-    v_blocks = float(np.sum(4.0 / 3.0 * np.pi * brad[~bvoid] ** 3))
-    need = (1.0 - cfg.soil.target_porosity) * v_box - v_blocks
-    for compaction in _COMPACTIONS:  # densify the soil start only when the plain fill is short
-        spos, srad = soil_fill(Dbox, Hbox, r_s[0], r_s[1], seed=ss_soil, compaction=compaction)
-        if np.sum(4.0 / 3.0 * np.pi * srad ** 3) >= need:
-            break
-    t_stage = _stage_done(stages, "soil_fill", t_stage)
-    O = overlap_degree(spos, srad, bpos, brad)
-    curve = porosity_curve(O, srad, spos, bpos, brad, v_blocks, v_box,
-                           sorted(set(list(cfg.soil.overlap_thresholds_pct) + [0.0, 100.0])))
-    t_stage = _stage_done(stages, "overlap_degree_and_curve", t_stage)
-    t_relax = time.time()
-    protocol = cfg.soil.protocol
-    radius_final = None
-    if protocol == "relaxed":
-        try:
-            ch = relaxed_threshold(O, spos, srad, bpos, brad, bown, block_volume_balls=v_blocks,
-                                   box_volume=v_box, target_porosity=cfg.soil.target_porosity,
-                                   diameter=Dbox, height=Hbox, block_centres=pl.pos,
-                                   tol=cfg.sample.max_overlap, max_iter=cfg.sample.relax_max_iter,
-                                   seed=ss_relax)
-        except PorosityUnreachable as e:
-            e.curve = curve_feasibility(curve, e.runs)
-            raise
-        start_scale = 1.0
-    else:  # paper / compacted (srmyade.pack.protocol)
-        ch = protocol_soil(protocol, O, spos, srad, bpos, brad, bown, block_centres=pl.pos,
-                           block_volume_balls=v_blocks, box_volume=v_box,
-                           target_porosity=cfg.soil.target_porosity, diameter=Dbox, height=Hbox,
-                           tol=cfg.sample.max_overlap, max_iter=cfg.sample.relax_max_iter,
-                           start_scale=cfg.sample.compaction_start_scale, seed=ss_relax)
-        start_scale = ch.start_scale
-        if protocol == "compacted":
-            radius_final = ch.radius_final
-    keep = ch.keep
-    thr, por = ch.threshold, ch.porosity
-    t_stage = _stage_done(stages, f"threshold_{protocol}", t_stage)
-    por_union_before = union_porosity(np.vstack([bpos[~bvoid], spos[keep]]),
-                                      np.concatenate([brad[~bvoid], srad[keep]]), v_box)
-    _stage_done(stages, "union_porosity", t_stage)
-    spos, O = ch.pos, O[keep]
-    srad = ch.radius if protocol != "relaxed" else srad[keep]
-    placed = pl.index
-    arrays = {
-        "format_version": np.int64(FORMAT_VERSION),
-        "ball_pos": np.vstack([bpos, spos]),
-        "ball_radius": np.concatenate([brad, srad]),
-        "ball_owner": np.concatenate(own + [np.full(len(srad), -1)]).astype(np.int64),
-        "ball_in_void": np.concatenate([bvoid, np.zeros(len(srad), bool)]),
-        "bonds": np.vstack(bonds).astype(np.int64).reshape(-1, 2),
-        "bonds_intact": np.vstack(bonds_i).astype(np.int64).reshape(-1, 2),
-        "soil_overlap_degree": O,
-        "block_size_mm": blocks.D_mm[placed],
-        "block_volume_mm3": blocks.volume_m3[placed] * 1e9,
-        "block_class": blocks.block_class[placed].astype(np.int64),
-        "block_generated_index": placed.astype(np.int64),
-        "block_pos": pl.pos, "block_rotation": pl.rotation,
-        "frac_center_world": np.array(fc).reshape(-1, 3),
-        "frac_half_extents": np.array(fh).reshape(-1, 3),
-        "frac_rotation_world": np.array(fr).reshape(-1, 3, 3),
-        "frac_block": np.array(fb, np.int64),
-        "box_diameter": np.float64(Dbox), "box_height": np.float64(Hbox),
-        "box_split_z": np.float64(split), "box_floor_z": np.float64(0.0),
-    }
-    if radius_final is not None:  # compacted: the soil is shrunk; YADE grows it to these radii
-        arrays["ball_radius_final"] = np.concatenate([brad, radius_final])
-    relax = ch.relax
-    info = {
-        "soil_protocol": protocol, "soil_start_scale": start_scale,
-        "soil_trapped_removed": int(getattr(ch, "trapped_removed", 0)),
-        "vbp_target_pct": cfg.sample.vbp_pct, "vbp_reached_pct": 100 * pl.vbp,
-        "vbp_balls_pct": 100 * v_blocks / v_box,
-        "blocks_placed": int(len(placed)), "blocks_generated": len(blocks.models),
-        "blocks_failed": pl.failed, "placement_tries_mean": float(np.mean(pl.tries)) if len(pl.tries) else 0.0,
-        "soil_threshold_pct": 100 * thr, "soil_compaction": compaction,
-        "soil_threshold_paper_pct": cfg.soil.paper_threshold_pct,
-        "porosity_target": cfg.soil.target_porosity, "porosity_after_deletion": por,
-        "porosity_before_balancing_union": por_union_before,
-        "porosity_curve": curve_feasibility(curve, ch.runs),
-        "relaxation": None if relax is None else {
-            "converged": bool(relax.converged), "reason": relax.reason,
-            "iterations": int(relax.iterations), "max_overlap": float(relax.max_overlap),
-            "tolerance": cfg.sample.max_overlap, "wall_time_s": time.time() - t_relax},
-        "relaxation_runs": ch.runs,
-        "stages": stages,
-        "block_solid_fraction_mean": float(np.mean([blocks.models[k].stats["solid_fraction"]
-                                                    for k in placed])),
-        "block_coordination_intact_mean": float(np.mean([blocks.models[k].stats["coordination_intact"]
-                                                         for k in placed])),
-        "block_coordination_fractured_mean": float(np.mean(
-            [blocks.models[k].stats["coordination_fractured"] for k in placed])),
-    }
-    return arrays, info
 
 
 def _variant_counts(arrays: dict) -> dict:
@@ -508,6 +218,7 @@ def _after_compaction(arrays: dict, balanced: dict, summary: dict, cfg, seed: in
                          height=float(arrays["box_height"]), block_owner=bal["ball_owner"][blk],
                          block_centres=bal["block_pos"], tol=cfg.sample.max_overlap,
                          max_iter=cfg.sample.relax_max_iter, seed=seed,
+                         moving=cfg.sample.relax_moving, skin=cfg.sample.relax_skin,
                          desc="touching up the compacted soil")
         pos = bal["ball_pos"].copy()
         pos[soil] = res.pos
@@ -585,14 +296,22 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     seed = cfg.seed if seed is None else int(seed)
     t0 = time.time()
     ss_blocks, ss_rest = np.random.SeedSequence(seed).spawn(2)
-    from srmyade.pack.block_cache import CACHE_NAME
+    from srmyade.pack.assembly_cache import ASSEMBLY_NAME, assembly_key, load_assembly, save_assembly
+    from srmyade.pack.block_cache import CACHE_NAME, block_models_key
 
+    # both keys now, from the code this build runs (a file edited during the build changes neither)
+    a_key = assembly_key(block_models_key(generated, cfg.block_balls, ss_blocks), cfg, ss_rest)
     blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks, cache=out / CACHE_NAME)
     t_blocks = time.time() - t0
     stages: list = []
-    _stage_done(stages, "block_models", t0)
+    stage_done(stages, "block_models", t0)
     try:
-        arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
+        cached = load_assembly(out / ASSEMBLY_NAME, a_key)
+        if cached is None:
+            arrays, info = assemble_sample(blocks, cfg, seed=ss_rest)
+            save_assembly(out / ASSEMBLY_NAME, arrays, info, a_key)
+        else:
+            arrays, info = cached
     except PorosityUnreachable as e:
         if e.lowest is not None:
             e.advice = advise_porosity(blocks, cfg, seed, e.lowest)
@@ -611,14 +330,14 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     protocol = cfg.soil.protocol
     t_stage = time.time()
     info["overlap_after_relaxation"] = _overlaps_of(arrays)
-    t_stage = _stage_done(stages, "overlap_check", t_stage)
+    t_stage = stage_done(stages, "overlap_check", t_stage)
     bal_summary = None
     if protocol == "compacted" and not (balance and cfg.sample.balance):
         raise InputError("soil.protocol compacted grows the soil in YADE: it needs the YADE "
                          "balancing (sample.balance: true, and no --no-balance)")
     if balance and cfg.sample.balance:
         balanced, bal_summary = balance(arrays, cfg, out / "balance")
-        t_stage = _stage_done(stages, "yade_balance", t_stage)
+        t_stage = stage_done(stages, "yade_balance", t_stage)
         if protocol == "compacted":
             try:
                 arrays = _after_compaction(arrays, balanced, bal_summary, cfg, seed)
@@ -637,7 +356,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                 if cfg.sample.compaction_check_advice:
                     e.advice = advise_compaction(blocks, cfg, seed, e.lowest, balance,
                                                  out / "balance_advice")
-                    t_stage = _stage_done(stages, "compaction_advice", t_stage)
+                    t_stage = stage_done(stages, "compaction_advice", t_stage)
                     status = "checked"
                     e.args = (str(e) + ". " + (
                         f"Set soil.target_porosity >= {e.advice:.3f} (checked: a build at that target "
@@ -709,7 +428,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
                                      float(arrays["box_diameter"]), float(arrays["box_height"]),
                                      tol=0.5 * float(arrays["ball_radius"].min()))
     info["balls_outside_box"] = int(out_box.sum())
-    t_stage = _stage_done(stages, "final_checks", t_stage)
+    t_stage = stage_done(stages, "final_checks", t_stage)
     save_sample(out / "sample.npz", arrays)
     owner = arrays["ball_owner"]
     counts = {
@@ -721,9 +440,9 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
         "variants": _variant_counts(arrays),
     }
     info["resolution_policy"] = _resolution_policy(cfg, arrays)
-    t_stage = _stage_done(stages, "save_sample", t_stage)
+    t_stage = stage_done(stages, "save_sample", t_stage)
     info["stages"] = stages
-    info["peak_memory_mb"] = _peak_rss_mb()
+    info["peak_memory_mb"] = peak_rss_mb()
     info["wall_time_s"] = {"block_models": t_blocks, "total": time.time() - t0}
     write_json(out / "sample.json", provenance(cfg, stage="build", seed=seed, counts=counts,
                                                **info))

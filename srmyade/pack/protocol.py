@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import RelaxResult, relax_soil, soil_overlaps
+from srmyade.pack.relax import SKIN, RelaxResult, relax_soil, soil_overlaps
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
@@ -76,7 +76,8 @@ class ProtocolChoice:
 def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_owner, *,
                   block_centres, block_volume_balls: float, box_volume: float,
                   target_porosity: float, diameter: float, height: float, tol: float,
-                  max_iter: int, start_scale: float = 0.85, seed=None) -> ProtocolChoice:
+                  max_iter: int, start_scale: float = 0.85, seed=None,
+                  moving: str = "all", skin: float = SKIN) -> ProtocolChoice:
     """Eq. 20 deletion to the target on ball volumes, then the protocol's start state.
 
     Parameters
@@ -99,6 +100,10 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
         start does not relax overlap-free).
     seed : optional
         The relaxation's seed.
+    moving : {"all", "overlapping"}
+        Which soil balls the relaxation moves (:func:`relax_soil`, ``sample.relax_moving``).
+    skin : float
+        The relaxation's neighbour-list skin (``sample.relax_skin``).
 
     Raises
     ------
@@ -115,7 +120,8 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
     runs = []
     scale = float(start_scale)
     relax_kw = dict(diameter=diameter, height=height, block_owner=block_owner,
-                    block_centres=block_centres, tol=tol, max_iter=max_iter, seed=seed)
+                    block_centres=block_centres, tol=tol, max_iter=max_iter, seed=seed,
+                    moving=moving, skin=skin)
     n_trapped = 0
     max_trapped = max(1.0, TRAPPED_MAX_FRACTION * len(r))  # over the whole start, not per scale
 
@@ -123,7 +129,7 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
         runs.append({"threshold_pct": 100 * thr, "n_soil": int(keep.sum()), "porosity": por,
                      "start_scale": scale, "converged": bool(res.converged),
                      "max_overlap": float(res.max_overlap), "iterations": int(res.iterations),
-                     "reason": res.reason, **extra})
+                     "reason": res.reason, "n_moving": res.n_moving, **extra})
 
     while scale >= START_SCALE_MIN - 1e-9:
         res = relax_soil(pos, scale * r, block_pos, block_r,

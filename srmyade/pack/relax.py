@@ -19,10 +19,13 @@ from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
 from srmyade.pack.pairs import radius_index, touching_pairs, touching_pairs_between
 from srmyade.progress import get_logger, progress
 
-__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "overlap_stats", "PAIR_TYPES"]
+__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "overlap_stats", "PAIR_TYPES", "MOVING"]
 
 _log = get_logger("pack")
 PAIR_TYPES = ("soil_soil", "soil_block", "block_block", "soil_wall", "block_wall")
+MOVING = ("all", "overlapping")  # sample.relax_moving: which soil balls a relaxation moves
+HALO_OVER_R = 0.5  # moving="overlapping": neighbours within this x their radius move too
+SKIN = 0.3  # neighbour-list skin of the FIRE relaxation, in units of the smallest radius
 
 
 @dataclass
@@ -52,6 +55,7 @@ class RelaxResult:
     iterations: int
     reason: str
     history: list = field(default_factory=list)
+    n_moving: int | None = None
 
 
 def _soil_pairs(x, r, cut_extra):
@@ -104,7 +108,8 @@ def _forces(x, r, pairs, bi, bj, xb, rb, R, H, rng):
 def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height: float,
                block_owner=None, block_centres=None, tol: float = 0.02, max_iter: int = 20000,
                patience: int = 400, escape_rounds: int = 12, seed=None,
-               desc: str = "relaxing soil overlaps") -> RelaxResult:
+               desc: str = "relaxing soil overlaps", moving: str = "all",
+               skin: float = SKIN) -> RelaxResult:
     """Push overlapping soil balls apart among fixed block balls inside the closed cylinder.
 
     Parameters
@@ -138,6 +143,19 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
         rounds, and the relaxation gives up after 3 rounds without a 10 % gain.
     seed : int, optional
         Only used to pick directions for coincident centres.
+    moving : {"all", "overlapping"}
+        ``"all"``: every soil ball moves. ``"overlapping"``: only the soil balls that overlap
+        something at the start, and their soil neighbours within ``HALO_OVER_R`` of their radius,
+        move; the others stay where they are and act as fixed obstacles (each its own one-ball
+        "block" for the escape moves). Those did not overlap anything and never move, so the
+        result meets ``tol`` over the whole set exactly as ``"all"`` does; it is another local
+        minimum, found at the cost of the moving balls only (``sample.relax_moving``, docs/pack.md).
+    skin : float
+        Neighbour-list skin in units of the smallest radius (``sample.relax_skin``): the lists
+        hold the pairs closer than contact plus the skin and are rebuilt when a ball has moved
+        half of it. For speed: every listed pair is checked each step; a wider skin means fewer
+        rebuilds and longer lists. It changes the order of the force sums, so a relaxation that
+        stalls and escapes (chaotic) may end in another local minimum.
 
     Returns
     -------
@@ -154,7 +172,7 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
     (unit stiffness, unit mass; lengths scaled by the smallest radius), minimised with FIRE
     (Bitzek et al., Phys. Rev. Lett. 97, 170201, 2006; semi-implicit Euler, velocity reset on
     ``F . v < 0``). Steps are capped at 0.1 of the smallest radius; neighbour lists (``cKDTree``,
-    soil-soil and soil-block pairs, skin 0.3 r_min) are rebuilt when a ball has moved half the
+    soil-soil and soil-block pairs, skin ``skin`` r_min) are rebuilt when a ball has moved half the
     skin. The cost of a step is linear in the number of contacts.
 
     A soil ball that Eq. 20 kept with a large overlap can sit behind the first layer of a block's
@@ -175,25 +193,26 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
         raise ValueError("radii must be positive")
     if not tol > 0:
         raise ValueError(f"tol = {tol}: must be > 0")
+    if not skin > 0:
+        raise ValueError(f"skin = {skin}: must be > 0")
+    if moving not in MOVING:
+        raise ValueError(f"moving = {moving!r}: one of {MOVING}")
     if len(x0) == 0:
-        return RelaxResult(x0.copy(), 0.0, True, 0, "converged")
+        return RelaxResult(x0.copy(), 0.0, True, 0, "converged", n_moving=0)
     own = np.zeros(len(rb), np.int64) if block_owner is None else np.asarray(block_owner, np.int64)
     if len(own) != len(rb):
         raise ValueError(f"block_owner has {len(own)} entries for {len(rb)} block balls")
+    if moving == "overlapping":
+        return _relax_overlapping(x0, r, xb, rb, own, block_centres, diameter=diameter,
+                                  height=height, tol=tol, max_iter=max_iter, patience=patience,
+                                  escape_rounds=escape_rounds, seed=seed, desc=desc, skin=skin)
     rng = np.random.default_rng(seed)
     s = float(min(r.min(), rb.min() if len(rb) else r.min()))  # length unit
     x, r_, xb_, rb_ = x0 / s, r / s, xb / s, rb / s
     R, H = 0.5 * diameter / s, height / s
     tb = cKDTree(xb_) if len(xb_) else None
     bidx = radius_index(xb_, rb_)
-    cen = np.zeros((0, 3))
-    if len(rb):
-        if block_centres is None:
-            K = int(own.max()) + 1
-            cnt = np.maximum(np.bincount(own, minlength=K), 1)
-            cen = np.column_stack([np.bincount(own, xb_[:, k], K) for k in range(3)]) / cnt[:, None]
-        else:
-            cen = np.asarray(block_centres, float).reshape(-1, 3) / s
+    cen = _centres(xb, own, block_centres) / s if len(rb) else np.zeros((0, 3))
     geo = (r_, xb_, rb_, tb, R, H, bidx)
     history: list = []
     it_total, worst, reason = 0, np.inf, "max_iter"
@@ -201,7 +220,7 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
         best_round, idle = np.inf, 0
         for rnd in range(escape_rounds + 1):
             x, worst, reason, n_it = _fire(x, geo, tol, max_iter - it_total, patience, rng,
-                                           history, it_total, bar)
+                                           history, it_total, bar, skin)
             it_total += n_it
             _log.debug("relaxation round %d: %s after %d steps, max overlap %.4f", rnd, reason,
                        n_it, worst)
@@ -213,14 +232,58 @@ def relax_soil(soil_pos, soil_r, block_pos, block_r, *, diameter: float, height:
                 break
             if not _escape(x, geo, own, cen, tol, rng):
                 break  # nothing trapped in a block: the soil is jammed
-    return RelaxResult(x * s, float(worst), reason == "converged", int(it_total), reason, history)
+    return RelaxResult(x * s, float(worst), reason == "converged", int(it_total), reason, history,
+                       n_moving=len(x))
 
 
-def _fire(x, geo, tol, budget, patience, rng, history, it0, bar):
+def _centres(xb, own, block_centres) -> np.ndarray:
+    """Each block's centre: ``block_centres``, or the mean of its balls."""
+    if block_centres is not None:
+        return np.asarray(block_centres, float).reshape(-1, 3)
+    if not len(xb):
+        return np.zeros((0, 3))
+    K = int(own.max()) + 1
+    cnt = np.maximum(np.bincount(own, minlength=K), 1)
+    return np.column_stack([np.bincount(own, xb[:, k], K) for k in range(3)]) / cnt[:, None]
+
+
+def _relax_overlapping(x0, r, xb, rb, own, block_centres, *, diameter, height, tol, max_iter,
+                       patience, escape_rounds, seed, desc, skin) -> RelaxResult:
+    """:func:`relax_soil` with ``moving="overlapping"``: the balls overlapping anything and their
+    neighbours move among the blocks and the other soil balls, held fixed."""
+    worst = soil_overlaps(x0, r, xb, rb, diameter=diameter, height=height)
+    hit = np.flatnonzero(worst > 0)
+    if not len(hit):
+        return RelaxResult(x0.copy(), float(max(worst.max(), 0.0)), True, 0, "converged", n_moving=0)
+    tree = cKDTree(x0)
+    reach = r[hit] * (1.0 + HALO_OVER_R) + float(r.max())
+    near = tree.query_ball_point(x0[hit], reach)
+    mov = np.zeros(len(x0), bool)
+    mov[np.concatenate([np.asarray(n, np.int64) for n in near])] = True
+    mov[hit] = True
+    idx = np.flatnonzero(mov)
+    fixed = np.flatnonzero(~mov)
+    cen = _centres(xb, own, block_centres)
+    K = len(cen)
+    obs_pos = np.vstack([xb, x0[fixed]])
+    obs_r = np.concatenate([rb, r[fixed]])
+    obs_own = np.concatenate([own, K + np.arange(len(fixed), dtype=np.int64)])
+    obs_cen = np.vstack([cen, x0[fixed]])
+    _log.info("%s: %d of %d soil balls move (%d overlap), %d held fixed", desc, len(idx), len(x0),
+              len(hit), len(fixed))
+    res = relax_soil(x0[idx], r[idx], obs_pos, obs_r, diameter=diameter, height=height,
+                     block_owner=obs_own, block_centres=obs_cen, tol=tol, max_iter=max_iter,
+                     patience=patience, escape_rounds=escape_rounds, seed=seed, desc=desc, skin=skin)
+    x = x0.copy()
+    x[idx] = res.pos
+    return RelaxResult(x, res.max_overlap, res.converged, res.iterations, res.reason, res.history,
+                       n_moving=len(idx))
+
+
+def _fire(x, geo, tol, budget, patience, rng, history, it0, bar, skin):
     """One FIRE round (:func:`srmyade.pack.fire.fire`, :data:`SOIL` constants); returns
     (x, worst, reason, iterations)."""
     r_, xb_, rb_, tb, R, H, bidx = geo
-    skin = 0.3
     nb = {}
     best = {"worst": np.inf, "it": 0}
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import RelaxResult, relax_soil
+from srmyade.pack.relax import SKIN, RelaxResult, relax_soil
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
@@ -73,7 +73,8 @@ class ThresholdChoice:
 
 def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, block_volume_balls,
                       box_volume, target_porosity, diameter, height, block_centres=None,
-                      tol=0.02, max_iter=20000, resolution=0.005, seed=None) -> ThresholdChoice:
+                      tol=0.02, max_iter=20000, resolution=0.005, seed=None,
+                      moving: str = "all", skin: float = SKIN) -> ThresholdChoice:
     """Pick the Eq. 20 threshold whose soil set reaches the target porosity after relaxation.
 
     Parameters
@@ -150,11 +151,12 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
         thr = float(O[order[n - 1]]) if n else 0.0
         res = relax_soil(soil_pos[idx], r[idx], block_pos, block_r, diameter=diameter,
                          height=height, block_owner=block_owner, block_centres=block_centres,
-                         tol=tol, max_iter=max_iter, seed=relax_seed,
+                         tol=tol, max_iter=max_iter, seed=relax_seed, moving=moving, skin=skin,
                          desc=f"relaxing soil (threshold {100 * thr:.1f} %)")
         runs.append({"threshold_pct": 100 * thr, "n_soil": int(n), "porosity": porosity_of(n),
                      "converged": bool(res.converged), "max_overlap": float(res.max_overlap),
-                     "iterations": int(res.iterations), "reason": res.reason})
+                     "iterations": int(res.iterations), "reason": res.reason,
+                     "n_moving": res.n_moving})
         _log.info("relaxation at threshold %.1f %% (porosity %.3f): %s, max overlap %.3f after "
                   "%d steps", 100 * thr, porosity_of(n), res.reason, res.max_overlap,
                   res.iterations)

@@ -23,7 +23,7 @@ materials: {profile: table3}
 # the box but hold only 14-16 % of it in balls. Measured (seed 7): the lowest porosity relaxing to
 # <= 2 % overlap is 0.480 (the build's own advice, checked by a build at that target).
 soil: {radius_mm: [3.8, 4.0], target_porosity: 0.49, protocol: relaxed}  # overlap-free with margin (docs/demo.md)
-sample: {vbp_pct: 25.0, balance_max_iter: 4000}
+sample: {vbp_pct: 25.0, balance_max_iter: 4000, relax_moving: all, relax_skin: 0.3}  # relax_moving: as recorded (docs/demo.md)
 dst:
   normal_stresses_kpa: [100.0, 300.0, 500.0]
   variants: [fractured, intact, unbreakable]

@@ -122,6 +122,8 @@ sample:                     # Section 4.1
   balance_wall_minutes: null # wall budget of one balancing run (checkpoint + stop; re-run resumes)
   max_overlap: 0.02          # overlap / smaller radius allowed after balancing (soil-soil, soil-block, walls)
   relax_max_iter: 20000      # FIRE steps of one geometric relaxation (docs/pack.md)
+  relax_moving: overlapping  # only overlapping soil balls and their neighbours move (docs/pack.md §7)
+  relax_skin: 3.0            # neighbour-list skin of the relaxation, x the smallest ball radius (speed only)
   compaction_stress_kpa: 5.0 # compacted: growth waits while the packing's mean stress is above this
   compaction_start_scale: 0.85  # compacted: soil starts at this x its size (overlap-free by geometry)
   compaction_growth_rate: 0.002 # compacted: radius growth per balance_check_every steps (4x when loose)
@@ -164,6 +166,7 @@ dst:                        # Section 5.1
   inertial_number: 1.0e-3
   shear_velocity_m_s: null
   timestep_safety: 0.5
+  timestep_rule: pwave             # stiffness: per-body step, a clump as one body (docs/yade.md, time step)
   servo_gain: 0.5
   stress_tolerance: 0.02
   consolidation_unbalanced: 0.02

@@ -15,7 +15,7 @@ from srmyade.run.estimate import (
     format_timing,
     read_estimate,
 )
-from srmyade.run.export import export_dst, export_ucs, read_spec
+from srmyade.run.export import check_timestep_rule, export_dst, export_ucs, read_spec
 from srmyade.run.mpi import runner_for as _runner
 
 __all__ = ["run_dst", "resume_dst", "run_ucs"]
@@ -47,6 +47,7 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
     """
     threads = threads or cfg.dst.threads
     mpi = cfg.dst.mpi_ranks if mpi is None else mpi
+    check_timestep_rule(cfg.dst, mpi)
     if time_steps and mpi:
         raise InputError(f"--time-steps times a serial run; this one asks for {mpi} MPI ranks "
                          "(--mpi / dst.mpi_ranks): use --mpi 0")

@@ -77,7 +77,10 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     with np.load(run_dir / spec["sample"], allow_pickle=False) as d:
         sample = contract.select_variant(d, spec["variant"], str(run_dir / spec["sample"]))
     rad = sample["radius"]
-    dt = contract.critical_timestep(rad, sample["owner"], spec["materials"], spec["variant"])
+    if num.get("timestep_rule", "pwave") == "stiffness":  # the stepper's cap: a contact-free soil ball's step
+        dt = contract.soil_timestep(rad, sample["owner"], spec["materials"])
+    else:
+        dt = contract.critical_timestep(rad, sample["owner"], spec["materials"], spec["variant"])
     dt *= float(num["timestep_safety"])
     if spec["density_scaling"]["enabled"]:  # YADE's stepper runs at the target (docs/benchmarks.md, 7)
         dt = float(spec["density_scaling"]["target_timestep_s"])
@@ -88,7 +91,7 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     cons = int(math.ceil(consolidation_time_per_height(protocol, spec["normal_stress_kpa"]) * height / dt))
     wall = n * (shear + cons) / _throughput(threads)
     return {"n_balls": n, "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,
-            "wall_time_s": wall, "threads": threads}
+            "wall_time_s": wall, "threads": threads, "timestep_rule": num.get("timestep_rule", "pwave")}
 
 
 def read_estimate(run_dir: str | Path) -> dict | None:

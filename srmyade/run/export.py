@@ -163,6 +163,19 @@ def _density_scaling(dst, balls: dict, variant: str, mats: dict) -> dict:
             "update_interval_steps": int(dst.density_scaling_interval_steps)}
 
 
+def check_timestep_rule(dst, mpi: int) -> None:
+    """InputError when ``dst.timestep_rule`` is ``stiffness`` with density scaling or MPI ranks."""
+    if dst.timestep_rule != "stiffness":
+        return
+    if dst.density_scaling:
+        raise InputError("dst.timestep_rule stiffness and dst.density_scaling both set the time step "
+                         "(each with its own GlobalStiffnessTimeStepper): use one of them")
+    if mpi:
+        raise InputError(f"dst.timestep_rule stiffness is serial only (its step is a minimum over every "
+                         f"body, not reduced across MPI ranks; {mpi} ranks asked): use timestep_rule "
+                         "pwave, or --mpi 0 / dst.mpi_ranks 0")
+
+
 def _copy_scripts(out: Path, script: str) -> None:
     src = resources.files("srmyade.yade_scripts")
     for name in (script, *_SHARED):
@@ -221,6 +234,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     _check_common(variant, out_dir)
     if not (isinstance(normal_stress_kpa, (int, float)) and normal_stress_kpa > 0):
         raise InputError(f"normal stress {normal_stress_kpa!r} kPa: must be > 0 (e.g. --normal-stress-kpa 100)")
+    check_timestep_rule(cfg.dst, 0)  # the MPI ranks are the runner's (run dst --mpi, the pipeline)
     sample = find_sample(sample_dir)
     balls, n_blocks = _load_variant(sample, variant)
     st = _sample_stats(balls, n_blocks)
@@ -268,6 +282,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
             "max_inertial_number": dst.quasi_static_inertial_limit,
             "max_unbalanced_force": dst.quasi_static_unbalanced_limit,
             "energy_check": False, "bare_loop_steps": 0, "timing_steps": 0,
+            "timestep_rule": dst.timestep_rule,
         },
         "density_scaling": _density_scaling(dst, balls, variant, mats),
         "output": {"rotation_snapshots_mm": list(dst.rotation_snapshots_mm),
