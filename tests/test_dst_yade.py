@@ -317,8 +317,18 @@ def test_stiffness_time_step_runs_clumps_at_the_soil_step(fine_block_sample, tmp
     assert st["peak_shear_stress_kpa"] == pytest.approx(pw["peak_shear_stress_kpa"], rel=0.10)
     dv = [r[2].vertical_disp_mm.iloc[-1] for r in res.values()]
     assert abs(dv[1] - dv[0]) < 0.1 * 2 * 0.0025e3  # within a tenth of a soil diameter
+    est = json.loads((res["stiffness"][0] / "estimate.json").read_text())
+    assert est["timestep_rule"] == "stiffness" and est["timestep_s"] == pytest.approx(cap, rel=1e-12)
     bad = load_config("paper", overrides={"dst": dict(over, timestep_rule="stiffness",
                                                       density_scaling=True)})
     with pytest.raises(InputError, match="density_scaling"):
         export_dst(fine_block_sample, tmp_path / "bad", variant="unbreakable", normal_stress_kpa=200.0,
                    cfg=bad)
+    with pytest.raises(InputError, match="serial only"):  # no MPI resume of a stiffness run
+        resume_dst(res["stiffness"][0], mpi=2)
+    # bonded blocks: the pwave step is the cap (the stepper may only shorten it)
+    cfg = load_config("paper", overrides={"dst": dict(over, timestep_rule="stiffness")})
+    run_dir, fr = run_dst(fine_block_sample, tmp_path / "fractured", variant="fractured",
+                          normal_stress_kpa=200.0, cfg=cfg, threads=THREADS, show_progress=False)
+    assert fr["status"] == "ok" and fr["timestep_rule"] == "stiffness"
+    assert 0.5 * 0.5 * fr["critical_timestep_s"] < fr["timestep_mean_s"] <= 0.5 * fr["critical_timestep_s"] * (1 + 1e-9)

@@ -178,6 +178,17 @@ def timestep_rule(spec):
     return rule
 
 
+def stiffness_cap(spec, sample, dt_pwave):
+    """The ``stiffness`` rule's largest step (s): ``timestep_safety`` x a contact-free soil
+    ball's step for rigid clumps and soil (``unbreakable``, ``soil``); for bonded blocks
+    (``fractured``, ``intact``) the ``pwave`` step itself, so that the stepper can only shorten
+    it: YADE's stepper leaves out contacts that carry no force, and a bond starts force-free."""
+    if spec["variant"] in sc.SOIL_CAPPED_VARIANTS:
+        return float(spec["numerics"]["timestep_safety"]) * sc.soil_timestep(
+            sample["radius"], sample["owner"], spec["materials"])
+    return float(dt_pwave)
+
+
 def build_scene(spec):
     """Materials, balls, bonds/clumps, box and engines; return the fresh :class:`DstState`."""
     sample = sc.load_variant(os.path.join(RUN_DIR, spec["sample"]), spec["variant"])
@@ -194,7 +205,7 @@ def build_scene(spec):
                                    spec["variant"])
     cap = None
     if timestep_rule(spec) == "stiffness":
-        cap = safety * sc.soil_timestep(sample["radius"], sample["owner"], spec["materials"])
+        cap = stiffness_cap(spec, sample, safety * dt_crit)
     O.engines = sc.make_engines(spec, density_scaling=spec["density_scaling"], stiffness_cap=cap)
     sc.soil_block_friction(O.engines[2].physDispatcher.functors[0], mats, spec)
     O.dt = safety * dt_crit if cap is None else cap
@@ -861,6 +872,7 @@ def run():
     resumed = "--resume" in sys.argv[1:]
     try:
         spec = sc.read_spec(RUN_DIR)
+        timestep_rule(spec)  # a resume too: its saved scene holds the stepper
         if resumed:
             side = sc.load_checkpoint(RUN_DIR)
             replay = side.pop("replay", None)

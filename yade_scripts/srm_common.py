@@ -36,7 +36,15 @@ from yade import O, utils  # noqa: F401  (O is the YADE Omega singleton)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import srm_contract as contract  # noqa: E402  (copied beside this file into every run directory)
-from srm_contract import SOIL, TIMESTEP_RULES, VARIANTS, SpecError, critical_timestep, soil_timestep  # noqa: E402,F401
+from srm_contract import (  # noqa: E402,F401
+    SOIL,
+    SOIL_CAPPED_VARIANTS,
+    TIMESTEP_RULES,
+    VARIANTS,
+    SpecError,
+    critical_timestep,
+    soil_timestep,
+)
 
 DIVERGED_EXIT_CODE = contract.EXIT_DIVERGED
 
@@ -156,7 +164,8 @@ def make_engines(spec, *, with_facets=True, density_scaling=None, stiffness_cap=
     ``GlobalStiffnessTimeStepper`` with density scaling before Newton when enabled;
     ``stiffness_cap`` (s; the ``stiffness`` time-step rule) adds one without density scaling that
     sets ``O.dt`` to ``timestep_safety`` x the step each body's mass and contacts allow (a clump
-    as one body), never above the cap, every ``check_interval_steps`` steps.
+    as one body), never above the cap, every ``check_interval_steps`` steps (its memory of the
+    previous step starts at the cap).
     """
     num = spec["numerics"]
     bounds = [yade.wrapper.Bo1_Sphere_Aabb(aabbEnlargeFactor=1.0, label="bo1s"),
@@ -178,7 +187,7 @@ def make_engines(spec, *, with_facets=True, density_scaling=None, stiffness_cap=
         stepper = [yade.wrapper.GlobalStiffnessTimeStepper(
             active=True, densityScaling=False, timeStepUpdateInterval=int(num["check_interval_steps"]),
             timestepSafetyCoefficient=float(num["timestep_safety"]), defaultDt=float(stiffness_cap),
-            maxDt=float(stiffness_cap), label="timestepper")]
+            maxDt=float(stiffness_cap), previousDt=float(stiffness_cap), label="timestepper")]
     newton = yade.wrapper.NewtonIntegrator(damping=float(num["damping"]), gravity=(0, 0, -g),
                                            label="newton")
     if ds["enabled"]:

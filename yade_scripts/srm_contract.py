@@ -101,6 +101,9 @@ DST_NUMERICS = (
 # body's mass and contact stiffnesses: a rigid clump moves as one body), capped at
 # timestep_safety x soil_timestep
 TIMESTEP_RULES = ("pwave", "stiffness")
+# the variants whose stiffness-rule cap is the soil's step (rigid clumps, soil); a bonded variant's
+# cap is its pwave step (YADE's stepper leaves out force-free contacts, and a bond starts force-free)
+SOIL_CAPPED_VARIANTS = ("unbreakable", "soil")
 DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interval_mm", "vtk")
 # YADE's own mass scaling: GlobalStiffnessTimeStepper(densityScaling=True, targetDt) +
 # NewtonIntegrator.densityScaling; bodies whose own time step is below the target get heavier

@@ -37,20 +37,27 @@ _INFO = "_info_json"
 _KEY = "_assembly_key"
 
 
-def assembly_key(blocks_key: str, cfg, seed) -> str:
+def assembly_key(blocks_key: str, cfg, seed, block_class) -> str:
     """Digest of what :func:`~srmyade.pack.assemble.assemble_sample` depends on.
 
     Parameters
     ----------
     blocks_key : str
         ``block_models.npz``'s key of the block models (:func:`block_models_key`).
+    block_class : array_like
+        The generated blocks' size classes (copied into the sample; not in ``blocks_key``).
     cfg : Config
         Its ``box`` and ``soil`` sections and the sample settings in :data:`_SAMPLE_KEYS`.
     seed : int or SeedSequence
         The assembly's seed (its place in the seed tree included).
     """
+    from srmyade.yade_scripts import srm_contract
+
     h = hashlib.sha256(code_digest(_SOURCES).encode())
     h.update(blocks_key.encode())
+    h.update(f"sample format {srm_contract.FORMAT_VERSION}".encode())
+    cls = np.ascontiguousarray(np.asarray(block_class, np.int64))
+    h.update(str(cls.shape).encode() + cls.tobytes())
     settings = {"box": dataclasses.asdict(cfg.box), "soil": dataclasses.asdict(cfg.soil),
                 "sample": {k: getattr(cfg.sample, k) for k in _SAMPLE_KEYS},
                 "split_height_mm": cfg.split_height_mm}
@@ -60,13 +67,19 @@ def assembly_key(blocks_key: str, cfg, seed) -> str:
     return f"v{_VERSION}:" + h.hexdigest()
 
 
-def save_assembly(path, arrays: dict, info: dict, key: str) -> Path:
-    """Write the assembly's arrays and record atomically to ``path``."""
+def save_assembly(path, arrays: dict, info: dict, key: str) -> Path | None:
+    """Write the assembly's arrays and record atomically to ``path``; None (logged, the build
+    goes on) when it cannot be written (a full disk, a record JSON cannot hold)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **{_KEY: np.array(key), _INFO: np.array(json.dumps(info, default=jsonable))},
-             **{k: np.asarray(v) for k, v in arrays.items()})
-    os.replace(tmp, path)
+    try:
+        np.savez(tmp, **{_KEY: np.array(key), _INFO: np.array(json.dumps(info, default=jsonable))},
+                 **{k: np.asarray(v) for k, v in arrays.items()})
+        os.replace(tmp, path)
+    except (OSError, TypeError, ValueError) as e:
+        _log.warning("%s not written (%s): a re-run will assemble again", path, e)
+        tmp.unlink(missing_ok=True)
+        return None
     return path
 
 

@@ -300,7 +300,8 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     from srmyade.pack.block_cache import CACHE_NAME, block_models_key
 
     # both keys now, from the code this build runs (a file edited during the build changes neither)
-    a_key = assembly_key(block_models_key(generated, cfg.block_balls, ss_blocks), cfg, ss_rest)
+    a_key = assembly_key(block_models_key(generated, cfg.block_balls, ss_blocks), cfg, ss_rest,
+                         generated.block_class)
     blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks, cache=out / CACHE_NAME)
     t_blocks = time.time() - t0
     stages: list = []

@@ -250,34 +250,44 @@ def _centres(xb, own, block_centres) -> np.ndarray:
 def _relax_overlapping(x0, r, xb, rb, own, block_centres, *, diameter, height, tol, max_iter,
                        patience, escape_rounds, seed, desc, skin) -> RelaxResult:
     """:func:`relax_soil` with ``moving="overlapping"``: the balls overlapping anything and their
-    neighbours move among the blocks and the other soil balls, held fixed."""
-    worst = soil_overlaps(x0, r, xb, rb, diameter=diameter, height=height)
-    hit = np.flatnonzero(worst > 0)
-    if not len(hit):
-        return RelaxResult(x0.copy(), float(max(worst.max(), 0.0)), True, 0, "converged", n_moving=0)
-    tree = cKDTree(x0)
-    reach = r[hit] * (1.0 + HALO_OVER_R) + float(r.max())
-    near = tree.query_ball_point(x0[hit], reach)
-    mov = np.zeros(len(x0), bool)
-    mov[np.concatenate([np.asarray(n, np.int64) for n in near])] = True
-    mov[hit] = True
-    idx = np.flatnonzero(mov)
-    fixed = np.flatnonzero(~mov)
-    cen = _centres(xb, own, block_centres)
-    K = len(cen)
-    obs_pos = np.vstack([xb, x0[fixed]])
-    obs_r = np.concatenate([rb, r[fixed]])
-    obs_own = np.concatenate([own, K + np.arange(len(fixed), dtype=np.int64)])
-    obs_cen = np.vstack([cen, x0[fixed]])
-    _log.info("%s: %d of %d soil balls move (%d overlap), %d held fixed", desc, len(idx), len(x0),
-              len(hit), len(fixed))
-    res = relax_soil(x0[idx], r[idx], obs_pos, obs_r, diameter=diameter, height=height,
-                     block_owner=obs_own, block_centres=obs_cen, tol=tol, max_iter=max_iter,
-                     patience=patience, escape_rounds=escape_rounds, seed=seed, desc=desc, skin=skin)
+    neighbours move among the blocks and the other soil balls, held fixed. When that stalls, a
+    second pass moves the balls still overlapping beyond ``tol`` and their neighbours, the fixed
+    ones among them included (a ball fenced in by fixed soil is freed)."""
     x = x0.copy()
-    x[idx] = res.pos
-    return RelaxResult(x, res.max_overlap, res.converged, res.iterations, res.reason, res.history,
-                       n_moving=len(idx))
+    cen = _centres(xb, own, block_centres)
+    worst = soil_overlaps(x, r, xb, rb, diameter=diameter, height=height)
+    res, moved, it_total, history = None, np.zeros(len(x), bool), 0, []
+    for limit in (0.0, tol):  # pass 1: every overlap; pass 2: what is left beyond tol
+        hit = np.flatnonzero(worst > limit)
+        if not len(hit):
+            break
+        reach = r[hit] * (1.0 + HALO_OVER_R) + float(r.max())
+        near = cKDTree(x).query_ball_point(x[hit], reach)
+        mov = np.zeros(len(x), bool)
+        mov[np.concatenate([np.asarray(n, np.int64) for n in near])] = True
+        mov[hit] = True
+        idx, fixed = np.flatnonzero(mov), np.flatnonzero(~mov)
+        _log.info("%s: %d of %d soil balls move (%d overlap), %d held fixed", desc, len(idx),
+                  len(x), len(hit), len(fixed))
+        obs_own = np.concatenate([own, len(cen) + np.arange(len(fixed), dtype=np.int64)])
+        res = relax_soil(x[idx], r[idx], np.vstack([xb, x[fixed]]), np.concatenate([rb, r[fixed]]),
+                         diameter=diameter, height=height, block_owner=obs_own,
+                         block_centres=np.vstack([cen, x[fixed]]), tol=tol,
+                         max_iter=max(1, max_iter - it_total), patience=patience,
+                         escape_rounds=escape_rounds, seed=seed, desc=desc, skin=skin)
+        x[idx] = res.pos
+        moved |= mov
+        history += [(it_total + h[0], *h[1:]) for h in res.history]
+        it_total += res.iterations
+        if res.converged or it_total >= max_iter:
+            break
+        worst = soil_overlaps(x, r, xb, rb, diameter=diameter, height=height)
+    if res is None:
+        return RelaxResult(x, float(max(worst.max(), 0.0)), True, 0, "converged", n_moving=0)
+    # the largest overlap of the whole set (the fixed balls' own are <= the last pass's limit)
+    worst = soil_overlaps(x, r, xb, rb, diameter=diameter, height=height)
+    return RelaxResult(x, float(max(worst.max(), 0.0)), res.converged, it_total, res.reason,
+                       history, n_moving=int(moved.sum()))
 
 
 def _fire(x, geo, tol, budget, patience, rng, history, it0, bar, skin):

@@ -89,6 +89,9 @@ def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: fl
     """
     run_dir = Path(run_dir)
     spec = read_spec(run_dir)
+    if mpi and spec["numerics"].get("timestep_rule", "pwave") == "stiffness":
+        raise InputError(f"{run_dir} runs with dst.timestep_rule stiffness, which is serial only: "
+                         "resume it with --mpi 0")
     if not (run_dir / "checkpoint.json").is_file():
         raise InputError(f"{run_dir} has no checkpoint.json: the run never reached a checkpoint; "
                          "start it again with `srmyade run dst`")

@@ -77,7 +77,8 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     with np.load(run_dir / spec["sample"], allow_pickle=False) as d:
         sample = contract.select_variant(d, spec["variant"], str(run_dir / spec["sample"]))
     rad = sample["radius"]
-    if num.get("timestep_rule", "pwave") == "stiffness":  # the stepper's cap: a contact-free soil ball's step
+    if num.get("timestep_rule", "pwave") == "stiffness" and spec["variant"] in contract.SOIL_CAPPED_VARIANTS:
+        # the stepper's cap for rigid clumps and soil: a contact-free soil ball's step
         dt = contract.soil_timestep(rad, sample["owner"], spec["materials"])
     else:
         dt = contract.critical_timestep(rad, sample["owner"], spec["materials"], spec["variant"])
