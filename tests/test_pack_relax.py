@@ -209,3 +209,28 @@ def test_the_skin_changes_speed_not_the_result():
         assert np.max(np.abs(res.pos - ref.pos)) < 1e-9
     with pytest.raises(ValueError, match="skin"):
         relax_soil(x, r, np.zeros((0, 3)), np.zeros(0), diameter=D, height=H, skin=0.0)
+
+
+def test_overlapping_mode_frees_a_ball_fenced_in_by_fixed_soil():
+    """A soil ball deep in a block, inside a shell of soil balls that overlap nothing and lie
+    beyond the halo (so they are held fixed), with no hole it fits through: the first pass
+    stalls (escape moves off), the second moves the shell balls beside it, and the whole set
+    ends within the tolerance; the shell's far side never moves."""
+    c = np.array([0.0, 0.0, 6.0])
+    n = 90  # Fibonacci shell of radius 3.1: spacing >= 1.01, every spot at 2.5 within 0.98 of one
+    i = np.arange(n) + 0.5
+    phi, th = np.arccos(1 - 2 * i / n), np.pi * (1 + 5 ** 0.5) * i
+    shell = c + 3.1 * np.column_stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)])
+    a = c + np.array([1.8, 0.0, 0.0])  # overlaps the block (r 2) by 0.7
+    xs = np.vstack([a, shell])
+    rs = np.full(len(xs), 0.5)
+    xb, rb = c[None, :], np.array([2.0])
+    assert np.min(np.linalg.norm(shell - a, axis=1)) > 1.5 * 0.5 + 0.5  # beyond the halo
+    res = relax_soil(xs, rs, xb, rb, diameter=20.0, height=12.0, tol=0.02, escape_rounds=0,
+                     moving="overlapping", seed=0)
+    assert res.converged
+    assert _all_overlaps_max(res.pos, rs, xb, rb, 20.0, 12.0) <= 0.02 + 1e-9
+    moved = np.linalg.norm(res.pos - xs, axis=1) > 0
+    assert moved[0] and moved[1:].sum() >= 1 and res.n_moving > 1  # the shell made room
+    far = (shell - c) @ np.array([1.0, 0.0, 0.0]) < -2.0
+    assert far.sum() > 10 and not moved[1:][far].any()
