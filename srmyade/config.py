@@ -391,6 +391,12 @@ class DSTConfig:
                                "ball (clump members included); stiffness = YADE's GlobalStiffnessTimeStepper "
                                "(each body's mass and contacts: a rigid clump is one body), capped at a "
                                "contact-free soil ball's step (docs/yade.md; not with density_scaling or MPI)")
+    skip_buried_members: bool = f(True, doc="unbreakable: leave out the clump members buried inside their block "
+                                            "(six or more unbounded stand-in spheres keep each clump's mass, centre "
+                                            "of mass and inertia tensor; docs/yade.md, rigid clumps; not under MPI)")
+    buried_depth_over_rmax: float = f(0.5, lo=0, lo_open=True,
+                                      doc="a member is buried deeper than this x its block's largest ball radius "
+                                          "below the block's surface (srmyade.pack.shell)")
     servo_gain: float = f(0.5, lo=0, lo_open=True)
     stress_tolerance: float = f(0.02, lo=0, lo_open=True, doc="servo band during shear (+-2 %)")
     consolidation_unbalanced: float = f(0.02, lo=0, lo_open=True)

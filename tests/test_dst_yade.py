@@ -289,6 +289,49 @@ def fine_block_sample(tmp_path_factory):
     return d
 
 
+def test_unbreakable_without_buried_members_runs_as_the_whole_clumps(fine_block_sample, tmp_path):
+    """dst.skip_buried_members: the clumps leave their buried members out and carry stand-ins; each
+    clump's YADE mass, centre of mass and inertia tensor equal the whole block's (to round-off),
+    and the run follows the one with every member (same time step and steps; peak and dilation
+    within the round-off divergence of these 1.2 mm runs)."""
+    from srmyade.run.yade_runner import run_yade
+
+    over = {"record_interval_mm": 0.1, "shear_strain": 0.02, "consolidation_unbalanced": 0.05}
+    res = {}
+    for skip in (True, False):
+        cfg = load_config("paper", overrides={"dst": dict(over, skip_buried_members=skip)})
+        run_dir, summ = run_dst(fine_block_sample, tmp_path / str(skip), variant="unbreakable",
+                                normal_stress_kpa=200.0, cfg=cfg, threads=THREADS, show_progress=False)
+        assert summ["status"] == "ok" and summ["n_clumps"] == summ["n_clumps_end"] == 2
+        res[skip] = (run_dir, summ, pd.read_csv(run_dir / "timeseries.csv"))
+    (rd, cut, ts_cut), (_, whole, ts_whole) = res[True], res[False]
+    c = cut["clumps"]
+    assert c["n_buried_members_skipped"] == c["n_buried_members"] > 100 and c["n_ghost_bodies"] >= 12
+    assert cut["n_balls"] == whole["n_balls"] - c["n_buried_members"]
+    chk = c["check"]
+    assert chk["n_clumps"] == 2 and chk["mass_rel"] < 1e-12 and chk["centre_m"] < 1e-14
+    assert chk["inertia_rel"] < 1e-10
+    assert whole["clumps"]["check"] is None and whole["clumps"]["n_ghost_bodies"] == 0
+    assert cut["critical_timestep_s"] == whole["critical_timestep_s"]  # from every member
+    assert abs(cut["steps"] - whole["steps"]) <= 0.02 * whole["steps"]
+    assert cut["peak_shear_stress_kpa"] == pytest.approx(whole["peak_shear_stress_kpa"], rel=0.02)
+    assert abs(ts_cut.vertical_disp_mm.iloc[-1] - ts_whole.vertical_disp_mm.iloc[-1]) < 0.01
+    n = min(len(ts_cut), len(ts_whole), 4)  # the first records: round-off apart
+    np.testing.assert_allclose(ts_cut.shear_stress_kpa[:n], ts_whole.shear_stress_kpa[:n], rtol=1e-3, atol=0.05)
+    with pytest.raises(InputError, match="serial only"):
+        resume_dst(rd, mpi=2)
+    # a buried.npz of another sample (a soil row listed) is refused by name
+    spec = json.loads((rd / "spec.json").read_text())
+    with np.load(rd / spec["sample"]) as d:
+        soil_row = int(np.flatnonzero(np.asarray(d["ball_owner"]) < 0)[0])
+    with np.load(rd / "buried.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["buried_index"] = np.r_[arrays["buried_index"], soil_row]
+    np.savez(rd / "buried.npz", **arrays)
+    with pytest.raises(YadeError, match="another sample"):
+        run_yade(rd, "run_dst.py", threads=1, show_progress=False)
+
+
 def test_stiffness_time_step_runs_clumps_at_the_soil_step(fine_block_sample, tmp_path):
     """dst.timestep_rule stiffness: the unbreakable variant (rigid clumps of small balls) runs at
     the stepper's step, above the clump members' P-wave step and never above the contact-free

@@ -6,7 +6,7 @@ import time
 import pytest
 
 from srmyade.errors import DivergenceError, YadeError, YadeNotFound, YadeTimeout
-from srmyade.run.yade_runner import find_yade, run_yade, yade_version
+from srmyade.run.yade_runner import find_yade, run_yade, short_message, yade_version
 
 TRIVIAL = '''
 import json
@@ -80,3 +80,14 @@ def test_missing_yade_is_a_clear_error(tmp_path, monkeypatch):
 def test_missing_script_is_a_clear_error(tmp_path):
     with pytest.raises(YadeError, match="not found"):
         run_yade(tmp_path, "run_dst.py", show_progress=False)
+
+
+def test_progress_messages_are_cut_at_a_word_boundary():
+    """The bar's message keeps whole words (a budget stop's step number is never cut in two)."""
+    msg = "stopped at the wall budget after step 801; run again with --resume"
+    out = short_message(msg, 40)
+    assert out == "stopped at the wall budget after step…" and len(out) <= 40
+    assert short_message(msg, 60) == "stopped at the wall budget after step 801; run again with…"
+    assert short_message(msg, 200) == msg
+    assert short_message("  two   words ") == "two words"
+    assert short_message("x" * 80, 10) == "x" * 9 + "…"

@@ -102,6 +102,11 @@ class DstState:
     # (checkpoint_replay_<step>_r<rank>.pkl, written under MPI) the run's step and time are these plus YADE's
     iter_offset: int = 0
     time_offset_s: float = 0.0
+    # unbreakable without its buried clump members (spec clumps.buried_file): members left out,
+    # stand-ins added, and how far the clumps' mass, centre and inertia are from the whole blocks'
+    n_buried_skipped: int = 0
+    n_ghosts: int = 0
+    clump_check: dict | None = None
 
     @property
     def n_balls(self):
@@ -197,11 +202,17 @@ def build_scene(spec):
     O.reset()
     mats = sc.make_materials(spec)
     clumps = spec["variant"] == "unbreakable"
-    balls = sc.add_balls(sample, mats, clumps=clumps)
-    top_z = float(np.max(sample["pos"][:, 2] + sample["radius"])) + 0.05 * float(np.min(sample["radius"]))
-    box = build_box(spec, sample, mats["wall"], top_z)
+    full, ghosts = sample, None  # `full`: every member (time step, box, check); `sample`: the balls sent
+    if clumps and spec["clumps"]["buried_file"]:
+        if WORLD.active:
+            raise sc.SpecError("spec.json clumps.buried_file: buried clump members are left out only in a "
+                               "serial run; export the run directory for MPI (srmyade run dst --mpi N)")
+        sample, ghosts = sc.drop_buried(sample, os.path.join(RUN_DIR, spec["clumps"]["buried_file"]))
+    balls = sc.add_balls(sample, mats, clumps=clumps, ghosts=ghosts)
+    top_z = float(np.max(full["pos"][:, 2] + full["radius"])) + 0.05 * float(np.min(full["radius"]))
+    box = build_box(spec, full, mats["wall"], top_z)
     safety = float(spec["numerics"]["timestep_safety"])
-    dt_crit = sc.critical_timestep(sample["radius"], sample["owner"], spec["materials"],
+    dt_crit = sc.critical_timestep(full["radius"], full["owner"], spec["materials"],
                                    spec["variant"])
     cap = None
     if timestep_rule(spec) == "stiffness":
@@ -213,14 +224,19 @@ def build_scene(spec):
     if len(sample["bonds"]):
         bond_pairs = sc.make_bonds(sample["bonds"], balls["ball_ids"], spec, owner=sample["owner"],
                                    block_size_mm=sample.get("block_size_mm"))
-    soil = sample["owner"] == SOIL
-    rad_soil = sample["radius"][soil] if np.any(soil) else sample["radius"]
+    soil = full["owner"] == SOIL
+    rad_soil = full["radius"][soil] if np.any(soil) else full["radius"]
     st = DstState(
         variant=spec["variant"], ball_ids=[int(i) for i in balls["ball_ids"]],
         owner=[int(v) for v in sample["owner"]], clump_ids=balls["clump_ids"], box=box,
         bond_pairs=bond_pairs, dropped_bonds=sample["dropped_bonds"], dt_crit=dt_crit,
         d_mean=float(2 * np.mean(rad_soil)), r_max_soil=float(np.max(rad_soil)),
-        r_max=float(np.max(sample["radius"])), r_mean=float(np.mean(sample["radius"])))
+        r_max=float(np.max(full["radius"])), r_mean=float(np.mean(full["radius"])))
+    if ghosts is not None:
+        st.n_ghosts = len(balls["ghost_ids"])
+        st.n_buried_skipped = len(full["radius"]) - len(sample["radius"])
+        st.clump_check = sc.clump_check(balls["clump_ids"], balls["clump_owner"], full["pos"], full["radius"],
+                                        full["owner"], float(spec["materials"]["clump"]["density"]))
     if sample["dropped_bonds"]:
         st.warnings.append("%d bonds across blocks or with soil were dropped" % sample["dropped_bonds"])
     return st
@@ -741,6 +757,8 @@ def summary(spec, st, status, extra=None):
         "shear_disp_at_peak_mm": peak["shear_disp_mm"], "peak_at_end": peak["at_end"],
         "n_balls": st.n_balls, "n_bonds": st.n_bonds,
         "n_clumps": len(st.clump_ids), "n_clumps_end": n_clumps_end,
+        "clumps": dict(spec["clumps"], n_buried_members_skipped=st.n_buried_skipped, n_ghost_bodies=st.n_ghosts,
+                       check=st.clump_check),
         "cracks_tensile": int(tr["counts"][0]), "cracks_shear": int(tr["counts"][1]),
         "cracks_by_moment": int(tr.get("moment_breaks", 0)),
         "bond_law": spec["materials"]["bond_law"],
@@ -872,8 +890,8 @@ def run():
     resumed = "--resume" in sys.argv[1:]
     try:
         spec = sc.read_spec(RUN_DIR)
-        timestep_rule(spec)  # a resume too: its saved scene holds the stepper
         if resumed:
+            timestep_rule(spec)  # build_scene checks a fresh run; a resume's saved scene holds the stepper
             side = sc.load_checkpoint(RUN_DIR)
             replay = side.pop("replay", None)
             replay = sc.read_replay(RUN_DIR, replay) if replay else None
@@ -907,8 +925,10 @@ def run():
         timed_steps(spec, st, n_timed)
         WORLD.abort(0)
         return
-    progress(0.0, "variant %s, %d balls, %d bonds, dt %.3g s%s" % (
-        spec["variant"], st.n_balls, st.n_bonds, O.dt, " (resumed)" if resumed else ""))
+    progress(0.0, "variant %s, %d balls%s, %d bonds, dt %.3g s%s" % (
+        spec["variant"], st.n_balls,
+        " (%d buried clump members left out)" % st.n_buried_skipped if st.n_buried_skipped else "",
+        st.n_bonds, O.dt, " (resumed)" if resumed else ""))
     c = Controls(spec, st, resumed)
     if st.phase == "consolidation":
         consolidate(spec, st, c, resumed)

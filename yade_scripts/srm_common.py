@@ -79,6 +79,34 @@ def load_variant(path, variant):
         return contract.select_variant(d, variant, path)
 
 
+def drop_buried(sample, path):
+    """The variant's balls without the clump members ``buried.npz`` lists, and its stand-ins.
+
+    Returns
+    -------
+    (dict, dict)
+        ``sample`` less the buried rows (``pos``, ``radius``, ``owner``, ``index``), and the
+        stand-ins (``ghost_pos``, ``ghost_radius``, ``ghost_owner``).
+
+    Raises
+    ------
+    SpecError
+        A listed row that is not a block ball of this variant (a ``buried.npz`` of another sample).
+    """
+    with np.load(path, allow_pickle=False) as z:
+        rows = np.asarray(z["buried_index"], int)
+        ghosts = {k: np.asarray(z[k]) for k in ("ghost_pos", "ghost_radius", "ghost_owner")}
+    drop = np.isin(sample["index"], rows)
+    if int(drop.sum()) != len(rows) or np.any(sample["owner"][drop] < 0):
+        raise SpecError("%s lists %d buried clump members, %d of them block balls of this variant: it "
+                        "belongs to another sample; re-export the run directory" % (
+                            path, len(rows), int((drop & (sample["owner"] >= 0)).sum())))
+    kept = dict(sample)
+    for key in ("pos", "radius", "owner", "index"):
+        kept[key] = np.asarray(sample[key])[~drop]
+    return kept, ghosts
+
+
 # --------------------------------------------------------------------------- materials
 def _cohfrict(m, cohesive):
     return yade.wrapper.CohFrictMat(
@@ -112,15 +140,20 @@ def make_materials(spec):
     return ids
 
 
-def add_balls(sample, mat_ids, *, clumps=False):
+def add_balls(sample, mat_ids, *, clumps=False, ghosts=None):
     """Add the balls of a variant; with ``clumps`` each block becomes one rigid clump.
+
+    ``ghosts`` (``ghost_pos``, ``ghost_radius``, ``ghost_owner``: :func:`srm_contract.clump_ghosts`)
+    are unbounded stand-in spheres added to their block's clump for the members left out of
+    ``sample``: they carry their volume, so the clump keeps the whole block's mass, centre of mass
+    and inertia, and never touch anything.
 
     Returns
     -------
     dict
         ``ball_ids (n)`` YADE body id of every ball (same order as ``sample``), ``clump_ids``
-        (list, one per block when ``clumps``), ``owner_of_body`` (array indexed by body id:
-        -1 soil, k block k, -2 not a ball).
+        (list, one per block when ``clumps``), ``clump_owner`` (the block of each clump),
+        ``ghost_ids`` (body ids of the stand-ins).
     """
     pos, rad, own = sample["pos"], sample["radius"], sample["owner"]
     ids = np.zeros(len(rad), int)
@@ -128,22 +161,57 @@ def add_balls(sample, mat_ids, *, clumps=False):
     blocks = np.flatnonzero(own >= 0)
     for i in soil:
         ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["soil"]))
-    clump_ids = []
+    clump_ids, clump_owner, ghost_ids = [], [], []
+    stand_ins = {}
+    if ghosts is not None:
+        for k, rows in contract.block_members(ghosts["ghost_owner"]):
+            stand_ins[k] = rows
     if clumps:
-        for k in np.unique(own[blocks]):
-            members = np.flatnonzero(own == k)
+        for k, members in contract.block_members(own):
             spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["clump"])
                        for i in members]
+            extra = []
+            for g in stand_ins.get(int(k), ()):
+                b = utils.sphere(tuple(ghosts["ghost_pos"][g]), float(ghosts["ghost_radius"][g]),
+                                 material=mat_ids["clump"])
+                b.bounded = False
+                extra.append(b)
+            if extra:
+                cid, mids = O.bodies.appendClumped(spheres + extra)
+                ids[members] = mids[:len(members)]
+                ghost_ids.extend(int(i) for i in mids[len(members):])
+                clump_ids.append(int(cid))
+                clump_owner.append(int(k))
+                continue
             if len(spheres) == 1:
                 ids[members[0]] = O.bodies.append(spheres[0])
                 continue
             cid, mids = O.bodies.appendClumped(spheres)
             ids[members] = mids
             clump_ids.append(int(cid))
+            clump_owner.append(int(k))
     else:
         for i in blocks:
             ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["block"]))
-    return {"ball_ids": ids, "clump_ids": clump_ids}
+    return {"ball_ids": ids, "clump_ids": clump_ids, "clump_owner": clump_owner, "ghost_ids": ghost_ids}
+
+
+def clump_check(clump_ids, clump_owner, pos, rad, owner, density):
+    """Largest deviation of the clumps' YADE mass, centre of mass and inertia tensor from the
+    whole blocks' (``pos``, ``rad``, ``owner``: every member, the left-out ones included):
+    ``{"mass_rel", "centre_m", "inertia_rel", "n_clumps"}``."""
+    worst = {"mass_rel": 0.0, "centre_m": 0.0, "inertia_rel": 0.0, "n_clumps": len(clump_ids)}
+    rows = dict(contract.block_members(owner))
+    for cid, k in zip(clump_ids, clump_owner):
+        V, c, S = contract.sphere_moments(pos[rows[k]], rad[rows[k]])
+        s = O.bodies[cid].state
+        R = np.array(s.ori.toRotationMatrix())
+        inertia = R @ np.diag(np.array(s.inertia)) @ R.T
+        want = density * contract.inertia_of_moments(S)
+        worst["mass_rel"] = max(worst["mass_rel"], abs(float(s.mass) / (density * V) - 1.0))
+        worst["centre_m"] = max(worst["centre_m"], float(np.linalg.norm(np.array(s.pos) - c)))
+        worst["inertia_rel"] = max(worst["inertia_rel"], float(np.abs(inertia - want).max() / np.abs(want).max()))
+    return worst
 
 
 def owner_lookup(ball_ids, owner, n_bodies):

@@ -109,6 +109,11 @@ DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interva
 # NewtonIntegrator.densityScaling; bodies whose own time step is below the target get heavier
 # inertia (accelerations x densityScaling <= 1; their weight is unchanged)
 DENSITY_SCALING = ("enabled", "timestep_factor", "target_timestep_s", "update_interval_steps")
+# rigid clumps without their buried members (dst.skip_buried_members, the unbreakable variant):
+# ``buried_file`` (null: every member is sent) holds the sample rows of the members left out and the
+# stand-in spheres that carry their volume (clump_ghosts); skip_reason says why nothing is skipped
+DST_CLUMPS = ("skip_buried_members", "buried_depth_over_rmax", "n_buried_members", "n_ghosts",
+              "buried_file", "skip_reason")
 UCS_NUMERICS = ("timestep_safety", "damping", "gravity", "rate", "max_strain",
                 "record_interval_steps", "crack_interval_steps", "patch_interval_steps",
                 "post_peak_drop", "post_peak_hold_strain")
@@ -117,7 +122,7 @@ UCS_NUMERICS = ("timestep_safety", "damping", "gravity", "rate", "max_strain",
 DST_SPEC = {"spec_version": (), "test": (), "variant": (), "normal_stress_kpa": (),
             "normal_stress_pa": (), "sample": (), "materials_profile": (), "materials": MATERIALS,
             "box": ("ring_segments",), "numerics": DST_NUMERICS, "output": DST_OUTPUT,
-            "density_scaling": DENSITY_SCALING,
+            "density_scaling": DENSITY_SCALING, "clumps": DST_CLUMPS,
             "threads": (), "sample_stats": None, "provenance": None, "warnings?": None}
 UCS_SPEC = {"spec_version": (), "test": (), "variant": (), "block": (), "sample": (),
             "materials_profile": (), "materials": MATERIALS, "numerics": UCS_NUMERICS, "threads": (),
@@ -359,6 +364,75 @@ def bond_cohesions(bond_block, block_size_mm, materials: dict):
         sn[sel], ss[sel] = float(r["normal_cohesion"]), float(r["shear_cohesion"])
         done |= sel
     return sn, ss
+
+
+# --------------------------------------------------------------------------- rigid clumps
+def sphere_moments(pos, rad):
+    """Volume, centroid and second-moment tensor about the centroid of a set of spheres.
+
+    ``V = sum v_i``, ``c = sum v_i x_i / V``, ``S = sum v_i ((x_i - c)(x_i - c)^T + r_i^2 / 5 E)``
+    (each ball's own second moment is ``v r^2 / 5`` on every axis); overlaps count twice, as in a
+    YADE clump built with ``appendClumped`` (no discretization). Times the density: mass, centre of
+    mass; the inertia tensor is ``rho (tr(S) E - S)``.
+    """
+    pos = np.asarray(pos, float).reshape(-1, 3)
+    rad = np.asarray(rad, float).ravel()
+    v = (4.0 / 3.0) * math.pi * rad ** 3
+    V = float(v.sum())
+    c = (v[:, None] * pos).sum(0) / V
+    d = pos - c
+    S = np.einsum("i,ij,ik->jk", v, d, d) + np.eye(3) * float((v * rad * rad).sum()) / 5.0
+    return V, c, S
+
+
+def inertia_of_moments(S):
+    """Inertia tensor per unit density of a second-moment tensor: ``tr(S) E - S``."""
+    S = np.asarray(S, float)
+    return np.trace(S) * np.eye(3) - S
+
+
+def clump_ghosts(pos, rad, owner, buried):
+    """Stand-in spheres for the members a rigid clump leaves out.
+
+    For each block, the members marked ``buried`` are replaced by ``6 q`` equal spheres of their
+    total volume, ``q`` on each side of their centroid along each principal axis of their
+    second-moment tensor ``S`` (:func:`sphere_moments`), at the distance that gives the set the same
+    ``S``: ``a_k^2 = 3 (lambda_k - V r_g^2 / 5) / V``. Volume, centroid and second moments, hence a
+    clump's mass, centre of mass and inertia tensor, are those of the whole block (to round-off);
+    ``q`` doubles (the spheres shrink) until every ``a_k^2 >= 0``, which holds once ``r_g`` is no
+    larger than the smallest buried ball. The stand-ins are unbounded in YADE: they never touch
+    anything.
+
+    Returns
+    -------
+    (ndarray, ndarray, ndarray)
+        ``ghost_pos (G, 3)``, ``ghost_radius (G)``, ``ghost_owner (G)`` (the block of each).
+    """
+    pos = np.asarray(pos, float)
+    rad = np.asarray(rad, float)
+    own = np.asarray(owner, int)
+    buried = np.asarray(buried, bool)
+    out_pos, out_rad, out_own = [], [], []
+    for k, members in block_members(np.where(buried, own, SOIL)):
+        V, c, S = sphere_moments(pos[members], rad[members])
+        lam, vec = np.linalg.eigh(S)
+        q = 1
+        while True:
+            n = 6 * q
+            r_g = (3.0 * V / n / (4.0 * math.pi)) ** (1.0 / 3.0)
+            a2 = 3.0 * (lam - V * r_g * r_g / 5.0) / V
+            if a2.min() >= 0.0 or q > 1 << 20:
+                break
+            q *= 2
+        a = np.sqrt(np.maximum(a2, 0.0))
+        for axis in range(3):
+            for sign in (1.0, -1.0):
+                out_pos.extend([c + sign * a[axis] * vec[:, axis]] * q)
+        out_rad.extend([r_g] * n)
+        out_own.extend([k] * n)
+    if not out_rad:
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, int)
+    return np.array(out_pos), np.array(out_rad), np.array(out_own, int)
 
 
 # --------------------------------------------------------------------------- numerics

@@ -167,6 +167,8 @@ dst:                        # Section 5.1
   shear_velocity_m_s: null
   timestep_safety: 0.5
   timestep_rule: pwave             # stiffness: per-body step, a clump as one body (docs/yade.md, time step)
+  skip_buried_members: true        # unbreakable: buried clump members left out, stand-ins keep the mass (docs/yade.md)
+  buried_depth_over_rmax: 0.5      # x the block's largest ball radius below its surface
   servo_gain: 0.5
   stress_tolerance: 0.02
   consolidation_unbalanced: 0.02

@@ -52,7 +52,7 @@ def run_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str, normal
         raise InputError(f"--time-steps times a serial run; this one asks for {mpi} MPI ranks "
                          "(--mpi / dst.mpi_ranks): use --mpi 0")
     run_dir = export_dst(sample_dir, out_dir, variant=variant, normal_stress_kpa=normal_stress_kpa,
-                         cfg=cfg, threads=threads)
+                         cfg=cfg, threads=threads, mpi=mpi)
     est = read_estimate(run_dir) or estimate_run(run_dir, threads=threads)
     print(format_estimate(est), flush=True)
     if est["n_balls"] < 50000:
@@ -92,6 +92,9 @@ def resume_dst(run_dir: str | Path, *, threads: int | None = None, timeout_s: fl
     if mpi and spec["numerics"].get("timestep_rule", "pwave") == "stiffness":
         raise InputError(f"{run_dir} runs with dst.timestep_rule stiffness, which is serial only: "
                          "resume it with --mpi 0")
+    if mpi and (spec.get("clumps") or {}).get("buried_file"):
+        raise InputError(f"{run_dir} left its buried clump members out (dst.skip_buried_members), which runs "
+                         "serial only: resume it with --mpi 0, or export it again under MPI")
     if not (run_dir / "checkpoint.json").is_file():
         raise InputError(f"{run_dir} has no checkpoint.json: the run never reached a checkpoint; "
                          "start it again with `srmyade run dst`")

@@ -69,7 +69,9 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     Returns
     -------
     dict
-        ``n_balls, timestep_s, consolidation_steps, shear_steps, wall_time_s`` (estimates).
+        ``n_balls`` (the balls YADE gets: an ``unbreakable`` run's buried clump members left out),
+        ``n_buried_members_skipped``, ``timestep_s, consolidation_steps, shear_steps, wall_time_s``
+        (estimates).
     """
     run_dir = Path(run_dir)
     spec = json.loads((run_dir / "spec.json").read_text())
@@ -85,13 +87,17 @@ def estimate_run(run_dir: str | Path, *, threads: int = 2) -> dict:
     dt *= float(num["timestep_safety"])
     if spec["density_scaling"]["enabled"]:  # YADE's stepper runs at the target (docs/benchmarks.md, 7)
         dt = float(spec["density_scaling"]["target_timestep_s"])
-    n = int(spec["sample_stats"]["n_balls"])
+    clumps = spec.get("clumps") or {}  # unbreakable: buried members left out, stand-ins in (clump_members)
+    n_skipped = int(clumps.get("n_buried_members", 0))
+    n = int(spec["sample_stats"]["n_balls"]) - n_skipped
+    n_bodies = n + int(clumps.get("n_ghosts", 0))
     shear = int(math.ceil(float(num["shear_displacement"]) / (float(num["shear_velocity"]) * dt)))
     height = float(spec["sample_stats"]["sample_height"])
     protocol = (spec["sample_stats"].get("sample_state") or {}).get("soil_protocol")
     cons = int(math.ceil(consolidation_time_per_height(protocol, spec["normal_stress_kpa"]) * height / dt))
-    wall = n * (shear + cons) / _throughput(threads)
-    return {"n_balls": n, "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,
+    wall = n_bodies * (shear + cons) / _throughput(threads)
+    return {"n_balls": n, "n_buried_members_skipped": n_skipped,
+            "timestep_s": dt, "consolidation_steps": cons, "shear_steps": shear,
             "wall_time_s": wall, "threads": threads, "timestep_rule": num.get("timestep_rule", "pwave")}
 
 

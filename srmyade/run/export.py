@@ -18,6 +18,7 @@ from srmyade.config import Config, materials_profile_label, soil_calibration_not
 from srmyade.errors import InputError
 from srmyade.pack.resolution import calibrated_rmax_over_D, resolution_calibrations, with_calibrations
 from srmyade.provenance import provenance, write_json
+from srmyade.run.clump_members import clumps_section
 from srmyade.run.materials import block_bond_classes, bond_classes_label, yade_materials
 from srmyade.yade_scripts import srm_contract as contract
 
@@ -198,7 +199,8 @@ def _check_common(variant: str, out_dir) -> None:
 
 
 def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
-               normal_stress_kpa: float, cfg: Config, threads: int | None = None) -> Path:
+               normal_stress_kpa: float, cfg: Config, threads: int | None = None,
+               mpi: int | None = None) -> Path:
     """Write a direct-shear run directory.
 
     Parameters
@@ -214,6 +216,9 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
         Materials (Tables 3-4) and ``cfg.dst`` numerics.
     threads : int, optional
         Recorded in the spec (the runner passes ``-j``).
+    mpi : int, optional
+        MPI worker ranks the run will use (default ``cfg.dst.mpi_ranks``): an MPI run sends every
+        clump member (:mod:`srmyade.run.clump_members`).
 
     Returns
     -------
@@ -255,6 +260,8 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     out.mkdir(parents=True, exist_ok=True)
     _copy_scripts(out, SCRIPTS["dst"])
     _copy_sample(sample, out)
+    clumps = clumps_section(balls, out, variant=variant, skip=dst.skip_buried_members,
+                            depth=dst.buried_depth_over_rmax, mpi=dst.mpi_ranks if mpi is None else int(mpi))
     spec = {
         "spec_version": SPEC_VERSION, "test": "dst", "variant": variant,
         "normal_stress_kpa": float(normal_stress_kpa), "normal_stress_pa": sigma,
@@ -285,6 +292,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
             "timestep_rule": dst.timestep_rule,
         },
         "density_scaling": _density_scaling(dst, balls, variant, mats),
+        "clumps": clumps,
         "output": {"rotation_snapshots_mm": list(dst.rotation_snapshots_mm),
                    "checkpoint_minutes": dst.checkpoint_minutes,
                    "checkpoint_interval_mm": dst.checkpoint_interval_mm, "vtk": dst.vtk},

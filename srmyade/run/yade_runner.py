@@ -28,7 +28,7 @@ from srmyade.errors import DivergenceError, YadeError, YadeNotFound, YadeStopped
 from srmyade.progress import get_logger, progress
 from srmyade.yade_scripts import srm_contract as contract
 
-__all__ = ["find_yade", "yade_version", "run_yade", "log_tail", "DIVERGED_EXIT_CODE"]
+__all__ = ["find_yade", "yade_version", "run_yade", "log_tail", "short_message", "DIVERGED_EXIT_CODE"]
 
 DIVERGED_EXIT_CODE = contract.EXIT_DIVERGED
 _log = get_logger("run")
@@ -85,6 +85,19 @@ def _read_summary(run_dir: Path) -> dict:
         return json.loads(p.read_text())
     except json.JSONDecodeError:
         return {}
+
+
+
+def short_message(message: str, width: int = 60) -> str:
+    """A progress message cut to ``width`` characters at a word boundary, with "…" when cut (a
+    number is never cut in two: "after step 801" stays whole or goes)."""
+    message = " ".join(message.split())
+    if len(message) <= width:
+        return message
+    cut = message[:width - 1]
+    if " " in cut:
+        cut = cut[:cut.rindex(" ")]
+    return cut.rstrip(" ,;:") + "…"
 
 
 def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 2,
@@ -173,7 +186,7 @@ def run_yade(run_dir: str | Path, script: str = "run_dst.py", *, threads: int = 
                         bar.update(step)
                         state["done"] += step
                     if message:
-                        bar.set_postfix_str(message[:40], refresh=False)
+                        bar.set_postfix_str(short_message(message), refresh=False)
 
         reader = threading.Thread(target=pump, daemon=True)
         reader.start()
