@@ -112,6 +112,10 @@ def test_export_writes_the_buried_members_and_their_stand_ins(fine_sample, tmp_p
     with np.load(run / BURIED_FILE) as z:
         rows, g_pos, g_rad, g_own = (z[k] for k in ("buried_index", "ghost_pos", "ghost_radius", "ghost_owner"))
     assert len(rows) == sec["n_buried_members"] > 0 and len(g_rad) == sec["n_ghosts"] >= 6
+    assert 0.0 <= sec["ghost_overhang_m"] < 0.008  # within a block radius of its kept members
+    own_rows = own_all[rows]
+    for k in np.unique(g_own):  # only blocks that come out with fewer bodies
+        assert (g_own == k).sum() < (own_rows == k).sum()
     assert np.all(own_all[rows] >= 0)  # block balls only
     bur = np.isin(sel["index"], rows)
     _check_conserved(sel["pos"], sel["radius"], sel["owner"], bur, g_pos, g_rad, g_own)
@@ -127,3 +131,16 @@ def test_export_writes_the_buried_members_and_their_stand_ins(fine_sample, tmp_p
         assert s["buried_file"] is None and s["n_buried_members"] == 0 and s["skip_reason"]
         assert not (r / BURIED_FILE).exists()
     assert "MPI" in s["skip_reason"]
+
+
+def test_blocks_with_fewer_buried_members_than_stand_ins_keep_them(tmp_path):
+    """A coarse block (8 mm, 2 mm balls) has only a few buried members: fewer than the six
+    stand-ins they would need, so nothing is left out and the reason says why."""
+    make_test_sample(tmp_path / "s", diameter=0.05, height=0.03, blocks=[((0.0, 0.0, 0.015), 0.008)],
+                     block_ball_radius=0.002, fracture=True)
+    run = export_dst(tmp_path / "s", tmp_path / "u", variant="unbreakable", normal_stress_kpa=100,
+                     cfg=load_config("paper"))
+    sec = json.loads((run / "spec.json").read_text())["clumps"]
+    assert sec["buried_file"] is None and sec["n_buried_members"] == 0 and sec["n_ghosts"] == 0
+    assert "stand-ins" in sec["skip_reason"] or "deep enough" in sec["skip_reason"]
+    assert not (run / BURIED_FILE).exists()

@@ -296,7 +296,8 @@ def test_unbreakable_without_buried_members_runs_as_the_whole_clumps(fine_block_
     within the round-off divergence of these 1.2 mm runs)."""
     from srmyade.run.yade_runner import run_yade
 
-    over = {"record_interval_mm": 0.1, "shear_strain": 0.02, "consolidation_unbalanced": 0.05}
+    over = {"record_interval_mm": 0.1, "shear_strain": 0.02, "consolidation_unbalanced": 0.05,
+            "rotation_snapshots_mm": [1.0]}
     res = {}
     for skip in (True, False):
         cfg = load_config("paper", overrides={"dst": dict(over, skip_buried_members=skip)})
@@ -318,6 +319,16 @@ def test_unbreakable_without_buried_members_runs_as_the_whole_clumps(fine_block_
     assert abs(ts_cut.vertical_disp_mm.iloc[-1] - ts_whole.vertical_disp_mm.iloc[-1]) < 0.01
     n = min(len(ts_cut), len(ts_whole), 4)  # the first records: round-off apart
     np.testing.assert_allclose(ts_cut.shear_stress_kpa[:n], ts_whole.shear_stress_kpa[:n], rtol=1e-3, atol=0.05)
+    # the coordination counts the bodies of the whole scene, the band rate and the rotation
+    # snapshot the members left out (placed by their clump's rigid motion)
+    np.testing.assert_allclose(ts_cut.coordination[:n], ts_whole.coordination[:n], rtol=1e-3)
+    np.testing.assert_allclose(ts_cut.shear_rate_band_1_s[1:n], ts_whole.shear_rate_band_1_s[1:n], rtol=2e-2)
+    rot = [pd.read_csv(next((r[0] / "rotations").glob("rot_*.csv"))) for r in (res[True], res[False])]
+    counts = [r.owner.value_counts().sort_index() for r in rot]
+    assert counts[0].equals(counts[1])  # the buried members are in the left-out run's snapshot too
+    per = [r[r.owner >= 0].groupby("owner")[["x_mm", "y_mm", "z_mm", "rot_y_rad"]].mean() for r in rot]
+    np.testing.assert_allclose(per[0][["x_mm", "y_mm", "z_mm"]], per[1][["x_mm", "y_mm", "z_mm"]], atol=0.05)
+    np.testing.assert_allclose(per[0].rot_y_rad, per[1].rot_y_rad, atol=0.01)
     with pytest.raises(InputError, match="serial only"):
         resume_dst(rd, mpi=2)
     # a buried.npz of another sample (a soil row listed) is refused by name

@@ -107,6 +107,8 @@ class DstState:
     n_buried_skipped: int = 0
     n_ghosts: int = 0
     clump_check: dict | None = None
+    clump_frames0: list = dataclasses.field(default_factory=list)  # [block, clump id, c0 (3) + R0 (9)]
+    ghost_ids: list = dataclasses.field(default_factory=list)
 
     @property
     def n_balls(self):
@@ -237,6 +239,10 @@ def build_scene(spec):
         st.n_buried_skipped = len(full["radius"]) - len(sample["radius"])
         st.clump_check = sc.clump_check(balls["clump_ids"], balls["clump_owner"], full["pos"], full["radius"],
                                         full["owner"], float(spec["materials"]["clump"]["density"]))
+        st.ghost_ids = [int(i) for i in balls["ghost_ids"]]
+        st.clump_frames0 = [[int(k), int(cid), list(O.bodies[cid].state.pos)
+                             + np.array(O.bodies[cid].state.ori.toRotationMatrix()).ravel().tolist()]
+                            for cid, k in zip(balls["clump_ids"], balls["clump_owner"])]
     if sample["dropped_bonds"]:
         st.warnings.append("%d bonds across blocks or with soil were dropped" % sample["dropped_bonds"])
     return st
@@ -319,12 +325,46 @@ def divergence_limits(spec, st):
     box = st.box
     num = spec["numerics"]
     R, z0 = box["R"], box["z0"]
-    m = 2 * st.r_max + 0.01 * R
+    m = 2 * st.r_max + 0.01 * R + float(spec["clumps"]["ghost_overhang_m"])  # aabbExtrema sees stand-ins
     dmax = float(num["shear_displacement"])
     ke_max = float(num["ke_limit_factor"]) * float(spec["normal_stress_pa"]) * \
         math.pi * R * R * st.r_mean
     return {"ke_max": ke_max, "lo": (-R - m, -R - m, z0 - m),
             "hi": (R + dmax + m, R + m, box["upper_top"] + m)}
+
+
+_BURIED = {}  # this process's cache: the left-out members' rows and their place in their clump
+
+
+def buried_members(st):
+    """Position, velocity and rotation of the clump members left out (``spec clumps.buried_file``),
+    from their clump's rigid motion: ``p = c + R r0``, ``v = v_c + w x (p - c)``, and the rotation
+    since the start of shearing that ``State.rot()`` of such a member would give (``rot_y``: the
+    clump's, turned by its initial frame R0); with their ``radius`` and ``owner``."""
+    if "rel" not in _BURIED:
+        spec = sc.read_spec(RUN_DIR)
+        full = sc.load_variant(os.path.join(RUN_DIR, spec["sample"]), spec["variant"])
+        with np.load(os.path.join(RUN_DIR, spec["clumps"]["buried_file"]), allow_pickle=False) as z:
+            rows = np.asarray(z["buried_index"], int)
+        sel = np.isin(full["index"], rows)
+        own = np.asarray(full["owner"])[sel]
+        frames = {int(k): (cid, np.array(f[:3]), np.array(f[3:]).reshape(3, 3)) for k, cid, f in st.clump_frames0}
+        cids = np.array([frames[int(k)][0] for k in own])
+        rel = np.array([frames[int(k)][2].T @ (p - frames[int(k)][1]) for k, p in zip(own, full["pos"][sel])])
+        _BURIED.update(rel=rel, cids=cids, radius=np.asarray(full["radius"])[sel], owner=own,
+                       R0={cid: R0 for cid, _, R0 in frames.values()})
+    rel, cids = _BURIED["rel"], _BURIED["cids"]
+    pos, vel, rot_y = np.zeros_like(rel), np.zeros_like(rel), np.zeros(len(rel))
+    for cid in np.unique(cids):
+        s = O.bodies[int(cid)].state
+        j = cids == cid
+        R = np.array(s.ori.toRotationMatrix())
+        c = np.array(s.pos)
+        pos[j] = c + rel[j] @ R.T
+        vel[j] = np.array(s.vel) + np.cross(np.array(s.angVel), pos[j] - c)
+        # a member's State.rot() is in its own frame: the clump's turned by the clump's initial frame R0
+        rot_y[j] = (_BURIED["R0"][int(cid)] @ np.array(s.rot()))[1]
+    return {"pos": pos, "vel": vel, "rot_y": rot_y, "radius": _BURIED["radius"], "owner": _BURIED["owner"]}
 
 
 def rotation_snapshot(st, d_mm):
@@ -347,6 +387,12 @@ def rotation_snapshot(st, d_mm):
             rows.append((k, "%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (
                 1e3 * p[0], 1e3 * p[1], 1e3 * p[2], 1e3 * O.bodies[bid].shape.radius, own,
                 s.rot()[1])))
+    if st.n_buried_skipped:  # the members left out, where their clump's rigid motion puts them
+        b = buried_members(st)
+        for j in np.flatnonzero(np.abs(b["pos"][:, 1]) < half):
+            p = b["pos"][j]
+            rows.append((len(st.ball_ids) + int(j), "%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (
+                1e3 * p[0], 1e3 * p[1], 1e3 * p[2], 1e3 * b["radius"][j], b["owner"][j], b["rot_y"][j])))
     rows = WORLD.gather(rows)
     if not WORLD.is_root:
         return
@@ -356,13 +402,14 @@ def rotation_snapshot(st, d_mm):
             fh.write(line)
 
 
-def vtk_snapshot(tag):
-    """VTK spheres (radius, velocity, rotation) + facets in ``vtk/`` for ParaView."""
+def vtk_snapshot(st, tag):
+    """VTK spheres (radius, velocity, rotation) + facets in ``vtk/`` for ParaView: the balls sent
+    (not the stand-ins of a run that left buried clump members out; those members are not shown)."""
     from yade import export
     os.makedirs(os.path.join(RUN_DIR, "vtk"), exist_ok=True)
     vtk = export.VTKExporter(os.path.join(RUN_DIR, "vtk", "dst_" + tag))
-    vtk.exportSpheres(what={"radius": "b.shape.radius", "velocity": "b.state.vel",
-                            "rotation": "b.state.rot()"})
+    vtk.exportSpheres(ids=list(st.ball_ids) if st.ghost_ids else "all",
+                      what={"radius": "b.shape.radius", "velocity": "b.state.vel", "rotation": "b.state.rot()"})
     vtk.exportFacets()
 
 
@@ -595,6 +642,9 @@ def band_shear_rate(st):
         if WORLD.owns(bid):
             s = O.bodies[bid].state
             rows.append((s.pos[2], s.vel[0]))
+    if st.n_buried_skipped:  # the members left out move with their clump
+        b = buried_members(st)
+        rows.extend(zip(b["pos"][:, 2].tolist(), b["vel"][:, 0].tolist()))
     rows = WORLD.gather(rows)
     z_top = plate_z(st)  # a collective under MPI: every rank calls it, before any rank returns
     if not WORLD.is_root or not rows:
@@ -615,6 +665,8 @@ def record(spec, st, c, d, v):
     I_band = g_band * st.d_mean * math.sqrt(st.rho / max(m["sigma"], 1e-9))
     counts = c.counts()
     coord, ke = WORLD.coordination(), WORLD.kinetic_energy()
+    if st.n_buried_skipped:  # 2 C / N over the bodies of the scene with every member (serial only)
+        coord *= len(O.bodies) / float(len(O.bodies) + st.n_buried_skipped - st.n_ghosts)
     floor = WORLD.force(st.box["floor"], 2)
     vdisp = plate_z(st) - st.z_top0
     c.ts.add({"time_s": sim_time(st), "step": sim_iter(st), "shear_disp_mm": 1e3 * d,
@@ -667,7 +719,7 @@ def shear(spec, st, c):
         while st.next_snapshot < len(snaps) and 1e3 * d >= snaps[st.next_snapshot] - 1e-9:
             rotation_snapshot(st, snaps[st.next_snapshot])
             if out["vtk"] and not WORLD.active:
-                vtk_snapshot("%07.2fmm" % snaps[st.next_snapshot])
+                vtk_snapshot(st, "%07.2fmm" % snaps[st.next_snapshot])
             st.next_snapshot += 1
         O.step()
         st.shear_steps += 1
@@ -690,7 +742,7 @@ def finish(spec, st, c):
     """Last crack check, quasi-static and servo checks, benchmark loops; ``summary.json``."""
     num, out = spec["numerics"], spec["output"]
     if out["vtk"] and not WORLD.active:
-        vtk_snapshot("end")
+        vtk_snapshot(st, "end")
     if c.tracker is not None:
         c.track_cracks(shear_disp(st), "shear")
         st.tracker = c.tracker_state()
@@ -890,6 +942,10 @@ def run():
     resumed = "--resume" in sys.argv[1:]
     try:
         spec = sc.read_spec(RUN_DIR)
+        if WORLD.active and spec["clumps"]["buried_file"]:  # a by-hand mpiexec, fresh or resumed
+            raise sc.SpecError("spec.json clumps.buried_file: buried clump members are left out only in a "
+                               "serial run; resume it serially, or export the run directory for MPI "
+                               "(srmyade run dst --mpi N)")
         if resumed:
             timestep_rule(spec)  # build_scene checks a fresh run; a resume's saved scene holds the stepper
             side = sc.load_checkpoint(RUN_DIR)

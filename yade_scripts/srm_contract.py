@@ -111,9 +111,11 @@ DST_OUTPUT = ("rotation_snapshots_mm", "checkpoint_minutes", "checkpoint_interva
 DENSITY_SCALING = ("enabled", "timestep_factor", "target_timestep_s", "update_interval_steps")
 # rigid clumps without their buried members (dst.skip_buried_members, the unbreakable variant):
 # ``buried_file`` (null: every member is sent) holds the sample rows of the members left out and the
-# stand-in spheres that carry their volume (clump_ghosts); skip_reason says why nothing is skipped
+# stand-in spheres that carry their volume (clump_ghosts); skip_reason says why nothing is skipped;
+# ghost_overhang_m: how far a stand-in reaches beyond its block's kept members (the divergence
+# check's box margin grows by it: YADE's aabbExtrema sees the stand-ins)
 DST_CLUMPS = ("skip_buried_members", "buried_depth_over_rmax", "n_buried_members", "n_ghosts",
-              "buried_file", "skip_reason")
+              "ghost_overhang_m", "buried_file", "skip_reason")
 UCS_NUMERICS = ("timestep_safety", "damping", "gravity", "rate", "max_strain",
                 "record_interval_steps", "crack_interval_steps", "patch_interval_steps",
                 "post_peak_drop", "post_peak_hold_strain")
@@ -421,10 +423,13 @@ def clump_ghosts(pos, rad, owner, buried):
             n = 6 * q
             r_g = (3.0 * V / n / (4.0 * math.pi)) ** (1.0 / 3.0)
             a2 = 3.0 * (lam - V * r_g * r_g / 5.0) / V
-            if a2.min() >= 0.0 or q > 1 << 20:
+            if a2.min() >= 0.0:
                 break
+            if q > 1 << 20:  # cannot happen: r_g below the smallest buried ball always fits
+                raise ValueError("clump_ghosts: block %d: no stand-in set matches its buried members' "
+                                 "second moments (eigenvalues %s)" % (k, lam))
             q *= 2
-        a = np.sqrt(np.maximum(a2, 0.0))
+        a = np.sqrt(a2)
         for axis in range(3):
             for sign in (1.0, -1.0):
                 out_pos.extend([c + sign * a[axis] * vec[:, axis]] * q)

@@ -239,7 +239,7 @@ def export_dst(sample_dir: str | Path, out_dir: str | Path, *, variant: str,
     _check_common(variant, out_dir)
     if not (isinstance(normal_stress_kpa, (int, float)) and normal_stress_kpa > 0):
         raise InputError(f"normal stress {normal_stress_kpa!r} kPa: must be > 0 (e.g. --normal-stress-kpa 100)")
-    check_timestep_rule(cfg.dst, 0)  # the MPI ranks are the runner's (run dst --mpi, the pipeline)
+    check_timestep_rule(cfg.dst, 0)  # the MPI check is the runner's (run dst --mpi, the pipeline)
     sample = find_sample(sample_dir)
     balls, n_blocks = _load_variant(sample, variant)
     st = _sample_stats(balls, n_blocks)

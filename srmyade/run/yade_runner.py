@@ -95,7 +95,7 @@ def short_message(message: str, width: int = 60) -> str:
     if len(message) <= width:
         return message
     cut = message[:width - 1]
-    if " " in cut:
+    if message[width - 1] != " " and " " in cut:  # the last word is cut: drop it
         cut = cut[:cut.rindex(" ")]
     return cut.rstrip(" ,;:") + "…"
 
