@@ -343,6 +343,51 @@ def test_unbreakable_without_buried_members_runs_as_the_whole_clumps(fine_block_
         run_yade(rd, "run_dst.py", threads=1, show_progress=False)
 
 
+def test_unbreakable_without_buried_members_resumes(fine_block_sample, tmp_path):
+    """A run that left its buried clump members out, killed mid-shear and resumed: it finishes,
+    and its rotation snapshot (written after the resume) has every block rigid, kept and left-out
+    members alike (their place and rotation come from the clump frames saved in checkpoint.json)."""
+    cfg = load_config("paper", overrides={"dst": {"record_interval_mm": 0.1, "shear_strain": 0.02,
+                                                  "consolidation_unbalanced": 0.05, "checkpoint_interval_mm": 0.3,
+                                                  "rotation_snapshots_mm": [1.0]}})
+    run_dir = export_dst(fine_block_sample, tmp_path / "r", variant="unbreakable", normal_stress_kpa=200.0, cfg=cfg)
+    proc = subprocess.Popen(["yade", "-n", f"-j{THREADS}", "-x", "run_dst.py"], cwd=run_dir,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    ts_path = run_dir / "timeseries.csv"
+    t0 = time.time()
+    try:
+        while time.time() - t0 < 300:
+            if ts_path.exists() and len(ts_path.read_text().splitlines()) > 6:
+                break
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    side = json.loads((run_dir / "checkpoint.json").read_text())
+    assert side["phase"] == "shear" and side["n_buried_skipped"] > 100 and len(side["clump_frames0"]) == 2
+    assert not list(run_dir.glob("rotations/*.csv"))  # the 1 mm snapshot is the resumed process's
+    summ = resume_dst(run_dir, threads=THREADS, show_progress=False)
+    assert summ["status"] == "ok" and summ["resumed"] == 1
+    assert summ["clumps"]["n_buried_members_skipped"] == side["n_buried_skipped"]
+    assert summ["clumps"]["check"]["inertia_rel"] < 1e-10
+    rot = pd.read_csv(next((run_dir / "rotations").glob("rot_*.csv")))
+    blk = rot[rot.owner >= 0]
+    spread = blk.groupby("owner").rot_y_rad.agg(lambda x: float(x.max() - x.min()))
+    assert len(spread) == 2 and spread.max() < 1e-5  # one rigid rotation per block
+    # the slab holds the left-out members too: about as many block rows as every member had there
+    # at the start, more than the kept ones alone (the blocks move < 1.2 mm)
+    from srmyade.yade_scripts import srm_contract as contract
+
+    with np.load(run_dir / "sample.npz") as d:
+        sel = contract.select_variant(d, "unbreakable")
+    with np.load(run_dir / "buried.npz") as z:
+        bur = np.isin(sel["index"], z["buried_index"])
+    half = 2.0 * float(sel["radius"][sel["owner"] < 0].max())
+    in_slab = (np.abs(sel["pos"][:, 1]) < half) & (sel["owner"] >= 0)
+    n_all0, n_bur0 = int(in_slab.sum()), int((in_slab & bur).sum())
+    assert n_bur0 > 50 and abs(len(blk) - n_all0) <= 0.05 * n_all0 and len(blk) > n_all0 - n_bur0 + 0.5 * n_bur0
+
+
 def test_stiffness_time_step_runs_clumps_at_the_soil_step(fine_block_sample, tmp_path):
     """dst.timestep_rule stiffness: the unbreakable variant (rigid clumps of small balls) runs at
     the stepper's step, above the clump members' P-wave step and never above the contact-free
