@@ -187,21 +187,28 @@ def test_unbreakable_has_no_cracks_and_keeps_clumps(block_runs):
     assert len(pd.read_csv(run_dir / "cracks.csv")) == 0
 
 
-def test_kill_mid_shear_and_resume(soil_sample, soil_runs, tmp_path):
-    cfg = _cfg(checkpoint_interval_mm=0.5)
-    run_dir = export_dst(soil_sample, tmp_path / "rs", variant="soil", normal_stress_kpa=100.0, cfg=cfg)
+def _kill_after_rows(run_dir, rows, timeout_s=300):
+    """Run ``run_dst.py`` in ``run_dir`` and SIGKILL it once ``timeseries.csv`` has more than
+    ``rows`` lines (or after ``timeout_s``)."""
     proc = subprocess.Popen(["yade", "-n", f"-j{THREADS}", "-x", "run_dst.py"], cwd=run_dir,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     ts_path = run_dir / "timeseries.csv"
     t0 = time.time()
     try:
-        while time.time() - t0 < 300:
-            if ts_path.exists() and len(ts_path.read_text().splitlines()) > 14:
+        while time.time() - t0 < timeout_s:
+            if ts_path.exists() and len(ts_path.read_text().splitlines()) > rows:
                 break
             time.sleep(0.2)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+
+
+def test_kill_mid_shear_and_resume(soil_sample, soil_runs, tmp_path):
+    cfg = _cfg(checkpoint_interval_mm=0.5)
+    run_dir = export_dst(soil_sample, tmp_path / "rs", variant="soil", normal_stress_kpa=100.0, cfg=cfg)
+    _kill_after_rows(run_dir, 14)
+    ts_path = run_dir / "timeseries.csv"
     side = json.loads((run_dir / "checkpoint.json").read_text())
     assert side["phase"] == "shear" and side["ts_rows"] >= 6
     assert not (run_dir / "summary.json").exists()
@@ -351,18 +358,7 @@ def test_unbreakable_without_buried_members_resumes(fine_block_sample, tmp_path)
                                                   "consolidation_unbalanced": 0.05, "checkpoint_interval_mm": 0.3,
                                                   "rotation_snapshots_mm": [1.0]}})
     run_dir = export_dst(fine_block_sample, tmp_path / "r", variant="unbreakable", normal_stress_kpa=200.0, cfg=cfg)
-    proc = subprocess.Popen(["yade", "-n", f"-j{THREADS}", "-x", "run_dst.py"], cwd=run_dir,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    ts_path = run_dir / "timeseries.csv"
-    t0 = time.time()
-    try:
-        while time.time() - t0 < 300:
-            if ts_path.exists() and len(ts_path.read_text().splitlines()) > 6:
-                break
-            time.sleep(0.2)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+    _kill_after_rows(run_dir, 6)
     side = json.loads((run_dir / "checkpoint.json").read_text())
     assert side["phase"] == "shear" and side["n_buried_skipped"] > 100 and len(side["clump_frames0"]) == 2
     assert not list(run_dir.glob("rotations/*.csv"))  # the 1 mm snapshot is the resumed process's

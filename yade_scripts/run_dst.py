@@ -205,10 +205,7 @@ def build_scene(spec):
     mats = sc.make_materials(spec)
     clumps = spec["variant"] == "unbreakable"
     full, ghosts = sample, None  # `full`: every member (time step, box, check); `sample`: the balls sent
-    if clumps and spec["clumps"]["buried_file"]:
-        if WORLD.active:
-            raise sc.SpecError("spec.json clumps.buried_file: buried clump members are left out only in a "
-                               "serial run; export the run directory for MPI (srmyade run dst --mpi N)")
+    if clumps and spec["clumps"]["buried_file"]:  # serial only: run() refuses it under MPI
         sample, ghosts = sc.drop_buried(sample, os.path.join(RUN_DIR, spec["clumps"]["buried_file"]))
     balls = sc.add_balls(sample, mats, clumps=clumps, ghosts=ghosts)
     top_z = float(np.max(full["pos"][:, 2] + full["radius"])) + 0.05 * float(np.min(full["radius"]))
@@ -367,6 +364,11 @@ def buried_members(st):
     return {"pos": pos, "vel": vel, "rot_y": rot_y, "radius": _BURIED["radius"], "owner": _BURIED["owner"]}
 
 
+def _rot_row(p, radius, owner, rot_y):
+    """One ``rotations/rot_*.csv`` line (``ROT_COLUMNS``): position and radius in mm."""
+    return "%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (1e3 * p[0], 1e3 * p[1], 1e3 * p[2], 1e3 * radius, owner, rot_y)
+
+
 def rotation_snapshot(st, d_mm):
     """Write ``rotations/rot_<d>mm.csv``: balls of the mid-section slab |y| < 2 r_max,soil.
 
@@ -384,15 +386,12 @@ def rotation_snapshot(st, d_mm):
         s = O.bodies[bid].state
         p = s.pos
         if abs(p[1]) < half:
-            rows.append((k, "%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (
-                1e3 * p[0], 1e3 * p[1], 1e3 * p[2], 1e3 * O.bodies[bid].shape.radius, own,
-                s.rot()[1])))
+            rows.append((k, _rot_row(p, O.bodies[bid].shape.radius, own, s.rot()[1])))
     if st.n_buried_skipped:  # the members left out, where their clump's rigid motion puts them
         b = buried_members(st)
         for j in np.flatnonzero(np.abs(b["pos"][:, 1]) < half):
-            p = b["pos"][j]
-            rows.append((len(st.ball_ids) + int(j), "%.6g,%.6g,%.6g,%.6g,%d,%.6g\n" % (
-                1e3 * p[0], 1e3 * p[1], 1e3 * p[2], 1e3 * b["radius"][j], b["owner"][j], b["rot_y"][j])))
+            rows.append((len(st.ball_ids) + int(j), _rot_row(b["pos"][j], b["radius"][j], b["owner"][j],
+                                                              b["rot_y"][j])))
     rows = WORLD.gather(rows)
     if not WORLD.is_root:
         return

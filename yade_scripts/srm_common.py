@@ -162,32 +162,22 @@ def add_balls(sample, mat_ids, *, clumps=False, ghosts=None):
     for i in soil:
         ids[i] = O.bodies.append(utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["soil"]))
     clump_ids, clump_owner, ghost_ids = [], [], []
-    stand_ins = {}
-    if ghosts is not None:
-        for k, rows in contract.block_members(ghosts["ghost_owner"]):
-            stand_ins[k] = rows
+    stand_ins = dict(contract.block_members(ghosts["ghost_owner"])) if ghosts is not None else {}
     if clumps:
         for k, members in contract.block_members(own):
             spheres = [utils.sphere(tuple(pos[i]), float(rad[i]), material=mat_ids["clump"])
                        for i in members]
-            extra = []
             for g in stand_ins.get(int(k), ()):
                 b = utils.sphere(tuple(ghosts["ghost_pos"][g]), float(ghosts["ghost_radius"][g]),
                                  material=mat_ids["clump"])
                 b.bounded = False
-                extra.append(b)
-            if extra:
-                cid, mids = O.bodies.appendClumped(spheres + extra)
-                ids[members] = mids[:len(members)]
-                ghost_ids.extend(int(i) for i in mids[len(members):])
-                clump_ids.append(int(cid))
-                clump_owner.append(int(k))
-                continue
+                spheres.append(b)
             if len(spheres) == 1:
                 ids[members[0]] = O.bodies.append(spheres[0])
                 continue
             cid, mids = O.bodies.appendClumped(spheres)
-            ids[members] = mids
+            ids[members] = mids[:len(members)]
+            ghost_ids.extend(int(i) for i in mids[len(members):])
             clump_ids.append(int(cid))
             clump_owner.append(int(k))
     else:
