@@ -28,7 +28,6 @@ class BlockSet:
     volume_m3: np.ndarray
     block_class: np.ndarray
     fractures: list  # per block: list of (center, half_extents, rotation), block frame, m
-    key: str = ""  # block_models.npz key of the models ("" when built without the cache)
 
 
 def _block_job(args) -> BlockBalls:
@@ -89,7 +88,7 @@ def build_block_models(generated, bb_cfg, *, seed=None, jobs: int | None = None,
         if cache is not None:
             save_block_models(cache, models, key)
     return BlockSet(models, np.asarray(generated.block_D_mm, float), vol,
-                    np.asarray(generated.block_class, int), fr_of, key)
+                    np.asarray(generated.block_class, int), fr_of)
 
 
 def _new_block_models(generated, bb_cfg, p: dict, fr_of: list, vol: np.ndarray, seed,

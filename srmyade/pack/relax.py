@@ -344,14 +344,20 @@ def _clearance(pts, tree, rad, skip=-1, k=8):
     return gap.min(axis=1)
 
 
+def _ray_candidates(p0, ri, directions, reach):
+    """Points at steps of ``ri / 4`` along each unit vector of ``directions`` from ``p0``, out to
+    the distance ``reach`` (same length unit as ``ri``)."""
+    t = ri * np.arange(0.25, reach / ri + 0.125, 0.25)
+    return (p0[None, None, :] + t[None, :, None] * directions[:, None, :]).reshape(-1, 3)
+
+
 def _free_spot(p0, ri, geo, soil_tree, soil_r, self_index, directions, reach, rng):
     """A new centre for a stuck ball of radius ``ri`` at ``p0``: the nearest candidate clear of
     the blocks, the walls and the other soil balls; else the candidate clear of the blocks and
     walls with the most room among the soil. Candidates: steps of ri/4 along ``directions`` up to
-    ``reach``, and 4000 random points in the box. None if no candidate clears the blocks."""
+    ``reach`` (a length, as ``ri``), and 4000 random points in the box. None if no candidate clears the blocks."""
     r_, xb_, rb_, tb, R, H, bidx = geo
-    t = np.arange(0.25, reach + 0.25, 0.25) * ri
-    near = (p0[None, None, :] + t[None, :, None] * directions[:, None, :]).reshape(-1, 3)
+    near = _ray_candidates(p0, ri, directions, reach)
     n = 4000
     rr, ang = (R - ri) * np.sqrt(rng.uniform(size=n)), rng.uniform(0, 2 * np.pi, n)
     far = np.column_stack([rr * np.cos(ang), rr * np.sin(ang), rng.uniform(ri, H - ri, n)])
