@@ -25,6 +25,7 @@ from typing import Any
 
 from srmyade.config import Config, config_hash
 from srmyade.errors import SrmyadeError
+from srmyade.pack.stages import cpu_seconds
 from srmyade.progress import get_logger, progress_disabled
 from srmyade.provenance import provenance, write_json
 from srmyade.run.estimate import format_estimate, read_estimate
@@ -54,7 +55,7 @@ def run_key(variant: str, stress_kpa: float) -> str:
 
 
 class _Ledger:
-    """``pipeline.json``: per stage the input hash, status, wall time and outputs."""
+    """``pipeline.json``: per stage the input hash, status, wall and CPU time and outputs."""
 
     def __init__(self, out: Path, cfg: Config, force: Iterable[str]):
         self.out = out
@@ -82,14 +83,15 @@ class _Ledger:
         done = all(p.exists() for p in outputs) and (valid() if valid else True)
         if not forced and prev.get("input_hash") == h and done \
                 and prev.get("status") in ("run", "skipped"):
-            self.stages[name] = dict(prev, status="skipped", wall_time_s=0.0)
+            self.stages[name] = dict(prev, status="skipped", wall_time_s=0.0, cpu_time_s=0.0)
             _log.info("stage %s unchanged (hash %s): skipped", name, h)
             self.save()
             return h, None
-        t0 = time.monotonic()
+        t0, c0 = time.monotonic(), cpu_seconds()
         result = fn()
         self.stages[name] = {"status": "run", "input_hash": h,
                              "wall_time_s": round(time.monotonic() - t0, 2),
+                             "cpu_time_s": round(cpu_seconds() - c0, 2),
                              "outputs": [str(p.relative_to(self.out)) for p in outputs]}
         self.save()
         return h, result

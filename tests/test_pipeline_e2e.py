@@ -52,6 +52,9 @@ def test_pipeline_end_to_end_and_skipping(tmp_path):
     st = _stages(out)
     runs = ["runs/intact_100kpa", "runs/intact_200kpa"]
     assert all(st[k]["status"] == "run" for k in ["library", "generate", "sample", *runs, "report"])
+    # CPU time per stage (the sample stage's includes its YADE balancing, a finished child)
+    assert all(0 < st[k]["cpu_time_s"] for k in ["generate", "sample"])
+    assert st["generate"]["cpu_time_s"] <= 2 * st["generate"]["wall_time_s"] + 1.0
     for k in runs:
         summ = json.loads((out / k / "summary.json").read_text())
         assert summ["status"] == "ok", summ
@@ -77,6 +80,7 @@ def test_pipeline_end_to_end_and_skipping(tmp_path):
     run_pipeline(cfg, out, echo=quiet)
     st2 = _stages(out)
     assert all(v["status"] == "skipped" for k, v in st2.items() if isinstance(v, dict)), st2
+    assert st2["sample"]["cpu_time_s"] == 0.0
 
     # a DST parameter changed: only the runs and the report re-run
     cfg3 = load_config(dict(TINY, dst=dict(TINY["dst"], record_interval_mm=0.4)))

@@ -1,13 +1,14 @@
-"""``compacted``: soil balls caged against the fixed blocks are taken out, counted and the
-porosity recomputed; more than ``TRAPPED_MAX_FRACTION`` of them is not hidden."""
+"""``compacted`` and ``relaxed``: soil balls caged against the fixed blocks are taken out, counted
+and the porosity recomputed; more than ``TRAPPED_MAX_FRACTION`` of them is not hidden."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 import srmyade.pack.protocol as protocol
+import srmyade.pack.threshold as threshold
 from srmyade.errors import InputError
-from srmyade.pack.relax import RelaxResult, soil_overlaps
+from srmyade.pack.relax import TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, may_take_out, soil_overlaps
 
 R_SOIL = 0.005
 BOX_D, BOX_H = 0.2, 0.1
@@ -116,3 +117,78 @@ def test_the_limit_holds_over_all_start_scales(monkeypatch):
     assert calls == [150, 149, 149, 149]
     assert ch.trapped_removed == 1 and ch.keep.sum() == 149
     assert ch.start_scale == pytest.approx(0.65)
+
+
+def test_caged_balls_counts_block_contacts_only_and_the_limit():
+    pos, r, bpos, brad = _scene()
+    x = pos.copy()
+    x[3] = bpos[0] + [0.0, 0.0, 0.5 * (R_SOIL + brad[0])]  # 4.5 mm into the block ball: caged
+    x[4] = x[5] + [0.0, 0.0, R_SOIL]  # half into another soil ball: not caged by a block
+    res = RelaxResult(x, 0.5, False, 10, "stalled")
+    kw = dict(diameter=BOX_D, height=BOX_H, tol=0.02)
+    assert np.flatnonzero(caged_balls(res, r, bpos, brad, **kw)).tolist() == [3]
+    x[10] = bpos[0] - [0.0, 0.0, 0.5 * (R_SOIL + brad[0])]
+    assert np.flatnonzero(caged_balls(res, r, bpos, brad, **kw)).tolist() == [3, 10]
+    assert not caged_balls(RelaxResult(pos, 0.0, False, 1, "stalled"), r, bpos, brad, **kw).any()
+    assert may_take_out(2, 2.0) and may_take_out(1, 1.0)
+    assert not may_take_out(2, 1.5)  # more than the limit: not hidden
+    assert not may_take_out(0, 5.0)  # nothing caged: nothing to take out
+
+
+def _relaxed(monkeypatch, fake, target):
+    pos, r, bpos, brad = _scene()
+    monkeypatch.setattr(threshold, "relax_soil", fake)
+    O = np.linspace(0.0, 0.5, len(r))
+    v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
+    return threshold.relaxed_threshold(O, pos, r, bpos, brad, np.zeros(1, int),
+                                       block_volume_balls=0.0, box_volume=v_box,
+                                       target_porosity=target, diameter=BOX_D, height=BOX_H,
+                                       block_centres=bpos, tol=0.02, max_iter=100, seed=1)
+
+
+def test_relaxed_takes_out_a_caged_ball_and_the_porosity_follows(monkeypatch):
+    v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
+    v1 = 4.0 / 3.0 * np.pi * R_SOIL ** 3
+    target = 1.0 - 149.5 * v1 / v_box  # 150 kept
+    fake, calls = _fake_relax([(False, [7]), (True, [])])
+    ch = _relaxed(monkeypatch, fake, target)
+    assert calls == [150, 149]  # relaxed again without the caged ball, no threshold search
+    assert ch.trapped_removed == 1 and ch.keep.sum() == 149 and len(ch.pos) == 149
+    assert not ch.keep[7] and ch.keep[np.delete(np.arange(150), 7)].all() and not ch.keep[150:].any()
+    assert ch.porosity == pytest.approx(1.0 - 149 * v1 / v_box)
+    assert ch.threshold == pytest.approx(0.5 * 149 / 215)  # still the 150th ball's O_i
+    first, again = ch.runs
+    assert first["caged_retried"] and first["caged"] == 1
+    assert not first["converged"] and first["n_soil"] == 150
+    assert again["trapped_removed"] == 1 and again["converged"] and again["n_soil"] == 150
+    assert again["porosity"] == pytest.approx(ch.porosity)
+    rows = [{"n_soil": 150}, {"n_soil": 151}, {"n_soil": 120}]
+    ok = [row["after_balancing_ok"] for row in threshold.curve_feasibility(rows, ch.runs)]
+    assert ok == [True, None, True]
+
+
+def test_relaxed_does_not_hide_more_caged_balls_than_the_limit(monkeypatch):
+    """Sets above 120 balls stall with 3 of them caged (2 % of 150 > 1 %): never taken out; the
+    search brackets the densest set that relaxes as before and reports its porosity."""
+    calls = []
+    v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
+    v1 = 4.0 / 3.0 * np.pi * R_SOIL ** 3
+
+    def fake(pos, r, block_pos, block_r, **kw):
+        calls.append(len(pos))
+        x = pos.copy()
+        ok = len(pos) <= 120
+        if not ok:
+            for i in (0, 50, 100):
+                x[i] = block_pos[0] + np.array([0.0, 0.0, 0.5 * (r[i] + block_r[0])])
+        return RelaxResult(x, 0.0 if ok else 0.5, ok, 10, "converged" if ok else "stalled")
+
+    assert 3 > TRAPPED_MAX_FRACTION * 150
+    with pytest.raises(threshold.PorosityUnreachable) as e:
+        _relaxed(monkeypatch, fake, 1.0 - 149.5 * v1 / v_box)
+    assert calls[0] == 150 and all(n <= 150 for n in calls)
+    assert not any(run.get("trapped_removed") for run in e.value.runs)
+    assert max(n for n in calls if n <= 120) == 120  # the bisection found the last relaxing set
+    assert e.value.lowest == pytest.approx(1.0 - 120 * v1 / v_box)
+    assert "3 of its soil balls stay caged against the fixed blocks" in str(e.value)
+    assert all(run["caged"] == 3 for run in e.value.runs if not run["converged"])

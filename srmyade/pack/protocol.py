@@ -22,16 +22,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import SKIN, RelaxResult, relax_soil, soil_overlaps
+from srmyade.pack.relax import SKIN, TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, may_take_out, relax_soil
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
-__all__ = ["ProtocolChoice", "protocol_soil", "START_SCALE_STEP", "START_SCALE_MIN"]
+__all__ = ["ProtocolChoice", "protocol_soil", "START_SCALE_STEP", "START_SCALE_MIN",
+           "TRAPPED_MAX_FRACTION"]
 
 _log = get_logger("pack.protocol")
 START_SCALE_STEP = 0.1   # compacted: shrink the start further by this when it does not relax
 START_SCALE_MIN = 0.45
-TRAPPED_MAX_FRACTION = 0.01  # compacted: at most this fraction of the kept soil removed as trapped
 
 
 @dataclass
@@ -140,10 +140,10 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
             # wedged between soil balls) stall the relaxation however far the soil shrinks:
             # take them out and relax the rest again; nothing takes their room, so the porosity
             # ends above the target by their volume (reported)
-            ov = soil_overlaps(res.pos, scale * r, block_pos, block_r, diameter=diameter,
-                               height=height, blocks_only=True)
-            trapped = ov > tol
-            if 0 < trapped.sum() and n_trapped + trapped.sum() <= max_trapped:
+            trapped = caged_balls(res, scale * r, block_pos, block_r, diameter=diameter,
+                                  height=height, tol=tol)
+            runs[-1]["caged"] = int(trapped.sum())
+            if may_take_out(int(trapped.sum()), max_trapped - n_trapped):
                 idx = np.flatnonzero(keep)
                 keep = keep.copy()
                 keep[idx[trapped]] = False

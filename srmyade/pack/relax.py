@@ -19,13 +19,15 @@ from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
 from srmyade.pack.pairs import radius_index, touching_pairs, touching_pairs_between
 from srmyade.progress import get_logger, progress
 
-__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "overlap_stats", "PAIR_TYPES", "MOVING"]
+__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "caged_balls", "may_take_out", "overlap_stats",
+           "PAIR_TYPES", "MOVING", "TRAPPED_MAX_FRACTION"]
 
 _log = get_logger("pack")
 PAIR_TYPES = ("soil_soil", "soil_block", "block_block", "soil_wall", "block_wall")
 MOVING = ("all", "overlapping")  # sample.relax_moving: which soil balls a relaxation moves
 HALO_OVER_R = 0.5  # moving="overlapping": neighbours within this x their radius move too
 SKIN = 0.3  # neighbour-list skin of the FIRE relaxation, in units of the smallest radius
+TRAPPED_MAX_FRACTION = 0.01  # at most this fraction of a soil set taken out as caged (>= 1 ball)
 
 
 @dataclass
@@ -443,6 +445,44 @@ def soil_overlaps(soil_pos, soil_r, block_pos, block_r, *, diameter: float,
         return worst
     geo = (rs, xb_, rb_, cKDTree(xb_) if len(xb_) else None, 0.5 * diameter / s, height / s, bidx)
     return _worst_overlaps(xs, geo, np.zeros(len(rb), np.int64))[0]
+
+
+def caged_balls(res: RelaxResult, soil_r, block_pos, block_r, *, diameter: float,
+                height: float, tol: float) -> np.ndarray:
+    """The soil balls a stalled relaxation left caged against the fixed blocks (docs/pack.md,
+    *Caged soil balls*).
+
+    Parameters
+    ----------
+    res : RelaxResult
+        The stalled relaxation (its ``pos`` are the soil centres).
+    soil_r : ndarray (n,)
+        Soil radii of that relaxation (m).
+    block_pos, block_r : ndarray
+        The fixed block balls (m).
+    diameter, height : float
+        Box (m).
+    tol : float
+        ``sample.max_overlap``: a ball is caged when it still overlaps a *block* ball by more
+        than this (x the smaller radius); soil-soil and wall overlaps do not count.
+
+    Returns
+    -------
+    ndarray of bool (n,)
+        The caged balls. Callers take them out only when there are at most
+        ``max(1, TRAPPED_MAX_FRACTION * n)`` (:func:`may_take_out`); more would hide that the
+        set does not fit.
+    """
+    ov = soil_overlaps(res.pos, soil_r, block_pos, block_r, diameter=diameter, height=height,
+                       blocks_only=True)
+    return ov > tol
+
+
+def may_take_out(n_caged: int, limit: float) -> bool:
+    """True when ``n_caged`` caged balls (at least one) are few enough to take out: at most
+    ``limit`` (the callers': ``max(1, TRAPPED_MAX_FRACTION * n)`` less what they already took
+    out)."""
+    return 0 < n_caged <= limit
 
 
 def _escape(x, geo, own, cen, tol, rng) -> bool:

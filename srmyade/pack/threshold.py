@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import SKIN, RelaxResult, relax_soil
+from srmyade.pack.relax import SKIN, TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, may_take_out, relax_soil
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
@@ -60,7 +60,14 @@ class ThresholdChoice:
         The relaxation of the kept set.
     runs : list of dict
         Every relaxation tried: ``threshold_pct, n_soil, porosity, converged, max_overlap,
-        iterations, reason``.
+        iterations, reason``; a stalled run has ``caged`` (its balls caged against the blocks),
+        one relaxed again without them ``caged_retried``, the re-run ``trapped_removed``
+        (``n_soil`` is the threshold's count in both, ``porosity`` the re-run's without the
+        caged balls).
+    trapped_removed : int
+        Soil balls below the threshold taken out because they stayed caged against the fixed
+        blocks (at most ``TRAPPED_MAX_FRACTION`` of the set, or one ball); ``porosity`` counts
+        without them.
     """
 
     threshold: float
@@ -69,6 +76,7 @@ class ThresholdChoice:
     porosity: float
     relax: RelaxResult
     runs: list = field(default_factory=list)
+    trapped_removed: int = 0
 
 
 def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, block_volume_balls,
@@ -123,7 +131,10 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
     the porosity "recalculated after balancing the model" (Fig. 13b). Removing balls from an
     overlap-free set keeps it overlap-free, so every threshold below a relaxed one is feasible;
     the search steps the porosity up from the target by 0.01, 0.02, 0.04, ... until a set relaxes,
-    then bisects to ``resolution``.
+    then bisects to ``resolution``. A set whose relaxation stalls with at most
+    ``TRAPPED_MAX_FRACTION`` of its balls (or one) caged against the fixed blocks
+    (:func:`srmyade.pack.relax.caged_balls`) is relaxed again without them and counts as relaxed,
+    its porosity raised by their volume, as in ``compacted``.
     """
     O = np.asarray(O, float)
     r = np.asarray(soil_r, float)
@@ -137,6 +148,10 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
     relax_seed = int(ss.generate_state(1)[0])
     runs: list = []
     results: dict = {}
+    dropped: dict = {}
+    relax_kw = dict(diameter=diameter, height=height, block_owner=block_owner,
+                    block_centres=block_centres, tol=tol, max_iter=max_iter, seed=relax_seed,
+                    moving=moving, skin=skin)
 
     def porosity_of(n: int) -> float:
         return float(1.0 - (cum[n - 1] if n else block_volume_balls) / box_volume)
@@ -145,30 +160,61 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
         return int(min(len(cum), np.searchsorted(cum, (1.0 - por) * box_volume) + 1))
 
     def run(n: int) -> RelaxResult:
+        """The relaxation of the ``n`` soil balls of lowest ``O_i``; if it stalls with a few of
+        them caged against the fixed blocks, of the rest (``dropped[n]`` lists the caged)."""
         if n in results:
             return results[n]
         idx = np.sort(order[:n])
         thr = float(O[order[n - 1]]) if n else 0.0
-        res = relax_soil(soil_pos[idx], r[idx], block_pos, block_r, diameter=diameter,
-                         height=height, block_owner=block_owner, block_centres=block_centres,
-                         tol=tol, max_iter=max_iter, seed=relax_seed, moving=moving, skin=skin,
-                         desc=f"relaxing soil (threshold {100 * thr:.1f} %)")
-        runs.append({"threshold_pct": 100 * thr, "n_soil": int(n), "porosity": porosity_of(n),
-                     "converged": bool(res.converged), "max_overlap": float(res.max_overlap),
-                     "iterations": int(res.iterations), "reason": res.reason,
-                     "n_moving": res.n_moving})
-        _log.info("relaxation at threshold %.1f %% (porosity %.3f): %s, max overlap %.3f after "
-                  "%d steps", 100 * thr, porosity_of(n), res.reason, res.max_overlap,
-                  res.iterations)
+        res = relax_soil(soil_pos[idx], r[idx], block_pos, block_r,
+                         desc=f"relaxing soil (threshold {100 * thr:.1f} %)", **relax_kw)
+        record(n, thr, res, porosity_of(n))
+        dropped[n] = np.zeros(0, np.int64)
+        caged = None
+        if not res.converged and n:
+            caged = caged_balls(res, r[idx], block_pos, block_r, diameter=diameter,
+                                height=height, tol=tol)
+            runs[-1]["caged"] = int(caged.sum())
+        if caged is not None and may_take_out(int(caged.sum()), max(1.0, TRAPPED_MAX_FRACTION * n)):
+            # as in compacted (docs/pack.md, *Caged soil balls*): balls wedged against small
+            # fixed blocks stall the whole set; take them out and relax the rest from where the
+            # stalled run left it; nothing takes their room (the porosity counts without them)
+            dropped[n] = idx[caged]
+            runs[-1]["caged_retried"] = True
+            res = relax_soil(res.pos[~caged], r[idx[~caged]], block_pos, block_r,
+                             desc=f"relaxing soil (threshold {100 * thr:.1f} %) without "
+                                  f"{int(caged.sum())} caged balls", **relax_kw)
+            record(n, thr, res, porosity_kept(n), trapped_removed=int(caged.sum()))
         results[n] = res
         return res
 
-    res = run(n_target)
-    if res.converged:
+    def record(n_soil: int, thr: float, res: RelaxResult, por: float, **extra) -> None:
+        runs.append({"threshold_pct": 100 * thr, "n_soil": int(n_soil), "porosity": por,
+                     "converged": bool(res.converged), "max_overlap": float(res.max_overlap),
+                     "iterations": int(res.iterations), "reason": res.reason,
+                     "n_moving": res.n_moving, **extra})
+        _log.info("relaxation at threshold %.1f %% (porosity %.3f%s): %s, max overlap %.3f after "
+                  "%d steps", 100 * thr, por,
+                  f", {extra['trapped_removed']} caged balls out" if extra else "", res.reason,
+                  res.max_overlap, res.iterations)
+
+    def porosity_kept(n: int) -> float:  # of the n lowest-O_i balls less those taken out as caged
+        return porosity_of(n) + float(v_s[dropped.get(n, [])].sum()) / box_volume
+
+    def choice(n: int) -> ThresholdChoice:
         keep = np.zeros(len(O), bool)
-        keep[order[:n_target]] = True
-        return ThresholdChoice(float(O[order[n_target - 1]]), keep, res.pos,
-                               porosity_of(n_target), res, runs)
+        keep[order[:n]] = True
+        keep[dropped[n]] = False
+        if len(dropped[n]):
+            _log.warning("relaxed: %d soil balls caged against fixed blocks taken out (limit %d); "
+                         "porosity (ball volumes) %.4f instead of %.4f", len(dropped[n]),
+                         int(max(1.0, TRAPPED_MAX_FRACTION * n)), porosity_kept(n),
+                         porosity_of(n))
+        return ThresholdChoice(float(O[order[n - 1]]), keep, results[n].pos, porosity_kept(n),
+                               results[n], runs, trapped_removed=len(dropped[n]))
+
+    if run(n_target).converged:
+        return choice(n_target)
     # --- bracket the densest set that relaxes: step the porosity up, then bisect
     lo, hi, step = None, n_target, 0.01
     while True:
@@ -196,13 +242,22 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
                f"{100 * fail.max_overlap:.0f} %); check the soil fill (soil.radius_mm) or raise "
                "sample.max_overlap")
         raise PorosityUnreachable(msg, runs, None)
-    fail, lowest = results[hi], porosity_of(lo)
+    fail, lowest = results[hi], porosity_kept(lo)
+    n_caged = next((run_["caged"] for run_ in runs if run_["n_soil"] == hi and "caged" in run_), 0)
+    if len(dropped.get(hi, [])):
+        why = f", even with its {n_caged} caged soil balls taken out"
+    elif n_caged:
+        why = (f"; {n_caged} of its soil balls stay caged against the fixed blocks, more than "
+               f"the {100 * TRAPPED_MAX_FRACTION:g} % that may be taken out")
+    else:
+        why = ""
     thr_lo = 100 * float(O[order[lo - 1]]) if lo else 0.0
+    caged_lo = f", {len(dropped[lo])} caged soil balls taken out" if len(dropped.get(lo, [])) else ""
     msg = (f"target porosity {target_porosity:.3f} cannot be reached without overlaps: soil balls "
            f"kept by Eq. 20 up to a threshold of {100 * O[order[hi - 1]]:.1f} % (porosity "
            f"{porosity_of(hi):.3f}) still overlap by {100 * fail.max_overlap:.0f} % of the smaller "
-           f"radius after relaxation (allowed: sample.max_overlap = {100 * tol:g} %); the lowest "
-           f"porosity reached overlap-free is {lowest:.3f} (threshold {thr_lo:.1f} %)")
+           f"radius after relaxation (allowed: sample.max_overlap = {100 * tol:g} %{why}); the lowest "
+           f"porosity reached overlap-free is {lowest:.3f} (threshold {thr_lo:.1f} %{caged_lo})")
     raise PorosityUnreachable(msg, runs, lowest)
 
 
@@ -210,11 +265,13 @@ def curve_feasibility(curve: list, runs: list) -> list:
     """Mark each row of the porosity curve as relaxable (True), not (False) or untested (None).
 
     A row is relaxable when it keeps no more soil balls than a relaxation that converged (a subset
-    of an overlap-free set is overlap-free), not relaxable when it keeps at least as many as one
-    that stalled. Adds ``after_balancing_ok`` to copies of the rows.
+    of an overlap-free set is overlap-free; for a run with ``trapped_removed`` the row's set less
+    those caged balls), not relaxable when it keeps at least as many as one that stalled (and was
+    not relaxed again without caged balls: ``caged_retried``). ``n_soil`` of a run is the
+    threshold's count, caged balls included. Adds ``after_balancing_ok`` to copies of the rows.
     """
     ok_n = [r["n_soil"] for r in runs if r["converged"]]
-    bad_n = [r["n_soil"] for r in runs if not r["converged"]]
+    bad_n = [r["n_soil"] for r in runs if not r["converged"] and not r.get("caged_retried")]
     out = []
     for row in curve:
         row = dict(row)
