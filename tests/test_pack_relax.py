@@ -236,16 +236,17 @@ def test_overlapping_mode_frees_a_ball_fenced_in_by_fixed_soil():
     assert far.sum() > 10 and not moved[1:][far].any()
 
 
-def test_escape_candidates_step_a_quarter_radius_out_to_the_reach():
-    """The reach is a distance, not a multiple of the radius: a ball of radius 4 looking 22 away
-    gets 22 steps of 1 along each direction, the last one at 22 (not 88)."""
+def test_escape_candidates_step_a_quarter_radius_out_to_reach_times_the_radius():
+    """A ball of radius 4 with a reach of 5.5 gets rays of 22 steps of 1, the last at 22 = 5.5 x 4
+    (the longer rays every recorded sample was relaxed with; _ray_candidates' docstring)."""
     from srmyade.pack.relax import _ray_candidates
 
     dirs = np.array([[1.0, 0.0, 0.0], [0.0, 0.6, 0.8]])
     p0 = np.array([1.0, 2.0, 3.0])
-    pts = _ray_candidates(p0, 4.0, dirs, 22.0)
+    pts = _ray_candidates(p0, 4.0, dirs, 5.5)
     dist = np.linalg.norm(pts - p0, axis=1).reshape(2, -1)
     assert dist.shape == (2, 22)
     np.testing.assert_allclose(dist[0], np.arange(1, 23) * 1.0)
     np.testing.assert_allclose(dist[1], dist[0])
     np.testing.assert_allclose(pts[21], p0 + [22.0, 0.0, 0.0])
+    np.testing.assert_allclose(pts[22], p0 + [0.0, 0.6, 0.8])  # the second ray starts at ri / 4

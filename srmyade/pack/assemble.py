@@ -12,7 +12,7 @@ from srmyade.pack.placement import place_blocks
 from srmyade.pack.protocol import protocol_soil
 from srmyade.pack.sample_io import FORMAT_VERSION
 from srmyade.pack.soil import overlap_degree, porosity_curve, soil_fill, union_porosity
-from srmyade.pack.stages import seedseq, stage_done
+from srmyade.pack.stages import seedseq, stage_done, stage_start
 from srmyade.pack.threshold import PorosityUnreachable, curve_feasibility, relaxed_threshold
 
 __all__ = ["assemble_sample", "box_of"]
@@ -54,7 +54,7 @@ def assemble_sample(blocks: BlockSet, cfg, *, seed=None) -> tuple[dict, dict]:
     ss_place, ss_soil, ss_relax = seedseq(seed).spawn(3)
     target_vbp = cfg.sample.vbp_pct / 100.0
     stages: list = []
-    t_stage = time.time()
+    t_stage = stage_start()
     pl = place_blocks([(m.pos, m.radius) for m in blocks.models], blocks.volume_m3,
                       diameter=Dbox, height=Hbox, target_vbp=target_vbp,
                       max_tries=cfg.sample.max_placement_tries, seed=ss_place)

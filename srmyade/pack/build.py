@@ -17,7 +17,7 @@ from srmyade.pack.relax import overlap_stats, relax_soil, wall_overlaps
 from srmyade.pack.resolution import calibrated_rmax_over_D, policy_record, resolution_calibrations
 from srmyade.pack.sample_io import save_sample
 from srmyade.pack.soil import ball_porosity, union_porosity
-from srmyade.pack.stages import peak_rss_mb, stage_done
+from srmyade.pack.stages import peak_rss_mb, stage_done, stage_start
 from srmyade.pack.threshold import PorosityUnreachable, plot_threshold_curve
 from srmyade.progress import get_logger
 from srmyade.provenance import provenance, write_json
@@ -294,7 +294,8 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seed = cfg.seed if seed is None else int(seed)
-    t0 = time.time()
+    start = stage_start()
+    t0 = start[0]
     ss_blocks, ss_rest = np.random.SeedSequence(seed).spawn(2)
     from srmyade.pack.assembly_cache import ASSEMBLY_NAME, assembly_key, load_assembly, save_assembly
     from srmyade.pack.block_cache import CACHE_NAME, block_models_key
@@ -305,7 +306,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     blocks = build_block_models(generated, cfg.block_balls, seed=ss_blocks, cache=out / CACHE_NAME)
     t_blocks = time.time() - t0
     stages: list = []
-    stage_done(stages, "block_models", t0)
+    stage_done(stages, "block_models", start)
     try:
         cached = load_assembly(out / ASSEMBLY_NAME, a_key)
         if cached is None:
@@ -329,7 +330,7 @@ def build_sample(cfg, generated, out_dir, *, seed=None, balance: Balancer | None
     stages += info.pop("stages")
     tol = cfg.sample.max_overlap
     protocol = cfg.soil.protocol
-    t_stage = time.time()
+    t_stage = stage_start()
     info["overlap_after_relaxation"] = _overlaps_of(arrays)
     t_stage = stage_done(stages, "overlap_check", t_stage)
     bal_summary = None

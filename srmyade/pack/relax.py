@@ -348,16 +348,23 @@ def _clearance(pts, tree, rad, skip=-1, k=8):
 
 def _ray_candidates(p0, ri, directions, reach):
     """Points at steps of ``ri / 4`` along each unit vector of ``directions`` from ``p0``, out to
-    the distance ``reach`` (same length unit as ``ri``)."""
-    t = ri * np.arange(0.25, reach / ri + 0.125, 0.25)
+    ``reach * ri``.
+
+    ``reach`` is the distance the escape means (a block's extent + 2 ri, or 4 ri; in units of the
+    smallest radius), and the rays go ``ri`` times further: far enough to leave a cluster of
+    blocks, not only the one block. Every sample recorded in docs/ was relaxed so; rays cut at
+    ``reach`` itself (tried 2026-12-25) leave more balls caged (the demo's 0.49 set stalled with
+    3), so the longer rays are kept on purpose."""
+    t = ri * np.arange(0.25, reach + 0.25, 0.25)
     return (p0[None, None, :] + t[None, :, None] * directions[:, None, :]).reshape(-1, 3)
 
 
 def _free_spot(p0, ri, geo, soil_tree, soil_r, self_index, directions, reach, rng):
     """A new centre for a stuck ball of radius ``ri`` at ``p0``: the nearest candidate clear of
     the blocks, the walls and the other soil balls; else the candidate clear of the blocks and
-    walls with the most room among the soil. Candidates: steps of ri/4 along ``directions`` up to
-    ``reach`` (a length, as ``ri``), and 4000 random points in the box. None if no candidate clears the blocks."""
+    walls with the most room among the soil. Candidates: steps of ri/4 along ``directions`` out to
+    ``reach * ri`` (:func:`_ray_candidates`), and 4000 random points in the box. None if no
+    candidate clears the blocks."""
     r_, xb_, rb_, tb, R, H, bidx = geo
     near = _ray_candidates(p0, ri, directions, reach)
     n = 4000

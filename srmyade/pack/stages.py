@@ -7,7 +7,7 @@ import numpy as np
 
 from srmyade.progress import get_logger
 
-__all__ = ["peak_rss_mb", "cpu_seconds", "stage_done", "seedseq"]
+__all__ = ["peak_rss_mb", "cpu_seconds", "stage_start", "stage_done", "seedseq"]
 
 _log = get_logger("pack")
 
@@ -30,27 +30,26 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def stage_done(stages: list, name: str, t_start: float) -> float:
-    """Append ``{stage, wall_s, cpu_s, cpu_total_s, peak_rss_mb}`` to ``stages``, log it, and
-    return the time now (the next stage's start).
+def stage_start() -> tuple[float, float]:
+    """The mark a stage starts from: ``(wall clock, cpu_seconds())`` now (s)."""
+    return time.time(), cpu_seconds()
 
-    ``cpu_total_s`` is :func:`cpu_seconds` at the stage's end, ``cpu_s`` its growth since the
-    previous record made in this run (records ``reused_from_cache`` are another run's; since
-    the process started for the first), so ``cpu_s /
-    wall_s`` tells how many cores a stage kept busy (near 2 for the block models on 2 workers;
-    well below 1 for a stage that shared its core). ``peak_rss_mb`` is the peak so far at the
-    stage's end.
+
+def stage_done(stages: list, name: str, start: tuple[float, float]) -> tuple[float, float]:
+    """Append ``{stage, wall_s, cpu_s, peak_rss_mb}`` for the stage begun at ``start`` (a
+    :func:`stage_start` mark) to ``stages``, log it, and return the mark now (the next stage's
+    start).
+
+    ``cpu_s`` is the :func:`cpu_seconds` spent since ``start``, so ``cpu_s / wall_s`` tells how
+    many cores a stage kept busy (near 2 for the block models on 2 workers; well below 1 for a
+    stage that shared its core). ``peak_rss_mb`` is the peak so far at the stage's end.
     """
-    now = time.time()
+    now = stage_start()
+    wall, cpu = now[0] - start[0], now[1] - start[1]
     mem = peak_rss_mb()
-    cpu = cpu_seconds()
-    prev = next((st["cpu_total_s"] for st in reversed(stages)
-                 if "cpu_total_s" in st and not st.get("reused_from_cache")), 0.0)
-    cpu_stage = cpu - prev if cpu >= prev else cpu  # a record of another process: count afresh
-    stages.append({"stage": name, "wall_s": now - t_start, "cpu_s": cpu_stage,
-                   "cpu_total_s": cpu, "peak_rss_mb": mem})
+    stages.append({"stage": name, "wall_s": wall, "cpu_s": cpu, "peak_rss_mb": mem})
     _log.info("stage %s: %.1f s (CPU %.1f s), peak memory %.0f MB (workers %.0f MB)", name,
-              now - t_start, cpu_stage, mem["self"], mem["children"])
+              wall, cpu, mem["self"], mem["children"])
     return now
 
 
