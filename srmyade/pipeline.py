@@ -363,6 +363,9 @@ def run_pipeline(cfg: Config, out: str | Path, *, force: Iterable[str] = (), job
             entry["status"] = "run" if res.get("status") in ("ok", "stopped") else "failed"
             entry["run_status"] = res.get("status")
             entry["wall_time_s"] = round(res.get("wall_time_runner_s", time.monotonic() - t0), 2)
+            # the ledger measured the export only; runs share the cores in parallel YADE
+            # processes, so their CPU is not split per run
+            entry.pop("cpu_time_s", None)
             if "error" in res:
                 entry["error"] = res["error"][-2000:]
                 echo(f"[runs] {name} FAILED: {res['error'].splitlines()[0]}")

@@ -55,6 +55,7 @@ def test_pipeline_end_to_end_and_skipping(tmp_path):
     # CPU time per stage (the sample stage's includes its YADE balancing, a finished child)
     assert all(0 < st[k]["cpu_time_s"] for k in ["generate", "sample"])
     assert st["generate"]["cpu_time_s"] <= 2 * st["generate"]["wall_time_s"] + 1.0
+    assert all("cpu_time_s" not in st[k] for k in runs)  # parallel YADE runs: not split per run
     for k in runs:
         summ = json.loads((out / k / "summary.json").read_text())
         assert summ["status"] == "ok", summ
