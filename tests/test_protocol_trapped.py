@@ -8,7 +8,7 @@ import pytest
 import srmyade.pack.protocol as protocol
 import srmyade.pack.threshold as threshold
 from srmyade.errors import InputError
-from srmyade.pack.relax import TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, may_take_out, soil_overlaps
+from srmyade.pack.relax import TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, caged_limit, may_take_out, soil_overlaps
 
 R_SOIL = 0.005
 BOX_D, BOX_H = 0.2, 0.1
@@ -88,7 +88,7 @@ def test_more_trapped_balls_than_the_limit_are_not_removed(monkeypatch):
     v_box = np.pi / 4 * BOX_D ** 2 * BOX_H
     target = 1.0 - 149.5 * 4.0 / 3.0 * np.pi * R_SOIL ** 3 / v_box
     many = list(range(0, 150, 50))  # 3 of 150 balls: 2 % > TRAPPED_MAX_FRACTION
-    assert len(many) > protocol.TRAPPED_MAX_FRACTION * 150
+    assert len(many) > TRAPPED_MAX_FRACTION * 150
     fake, calls = _fake_relax([(False, many)] * 10)
     monkeypatch.setattr(protocol, "relax_soil", fake)
     with pytest.raises(InputError, match="does not fit between the blocks"):
@@ -130,9 +130,11 @@ def test_caged_balls_counts_block_contacts_only_and_the_limit():
     x[10] = bpos[0] - [0.0, 0.0, 0.5 * (R_SOIL + brad[0])]
     assert np.flatnonzero(caged_balls(res, r, bpos, brad, **kw)).tolist() == [3, 10]
     assert not caged_balls(RelaxResult(pos, 0.0, False, 1, "stalled"), r, bpos, brad, **kw).any()
-    assert may_take_out(2, 2.0) and may_take_out(1, 1.0)
-    assert not may_take_out(2, 1.5)  # more than the limit: not hidden
-    assert not may_take_out(0, 5.0)  # nothing caged: nothing to take out
+    assert caged_limit(50) == 1.0 and caged_limit(150) == pytest.approx(1.5)
+    assert may_take_out(2, 200) and may_take_out(1, 50)
+    assert not may_take_out(2, 150)  # more than the limit: not hidden
+    assert not may_take_out(1, 150, already=1)  # the limit counts what was taken out before
+    assert not may_take_out(0, 500)  # nothing caged: nothing to take out
 
 
 def _relaxed(monkeypatch, fake, target):

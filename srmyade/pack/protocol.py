@@ -22,12 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import SKIN, TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, may_take_out, relax_soil
+from srmyade.pack.relax import SKIN, RelaxResult, caged_balls, caged_limit, may_take_out, relax_soil
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
-__all__ = ["ProtocolChoice", "protocol_soil", "START_SCALE_STEP", "START_SCALE_MIN",
-           "TRAPPED_MAX_FRACTION"]
+__all__ = ["ProtocolChoice", "protocol_soil", "START_SCALE_STEP", "START_SCALE_MIN"]
 
 _log = get_logger("pack.protocol")
 START_SCALE_STEP = 0.1   # compacted: shrink the start further by this when it does not relax
@@ -58,7 +57,7 @@ class ProtocolChoice:
         The relaxations tried (``compacted``), as ``sample.json["relaxation_runs"]``.
     trapped_removed : int
         ``compacted``: soil balls removed because they stayed caged against the fixed blocks
-        (over all start scales at most ``TRAPPED_MAX_FRACTION`` of the kept soil, or one ball;
+        (over all start scales at most :func:`srmyade.pack.relax.caged_limit` of the kept soil;
         ``porosity`` counts without them, so it ends above the target by their volume).
     """
     threshold: float
@@ -123,7 +122,7 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
                     block_centres=block_centres, tol=tol, max_iter=max_iter, seed=seed,
                     moving=moving, skin=skin)
     n_trapped = 0
-    max_trapped = max(1.0, TRAPPED_MAX_FRACTION * len(r))  # over the whole start, not per scale
+    n_start = len(r)  # the limit is over the whole start, not per scale
 
     def record(res: RelaxResult, **extra) -> None:
         runs.append({"threshold_pct": 100 * thr, "n_soil": int(keep.sum()), "porosity": por,
@@ -143,7 +142,7 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
             trapped = caged_balls(res, scale * r, block_pos, block_r, diameter=diameter,
                                   height=height, tol=tol)
             runs[-1]["caged"] = int(trapped.sum())
-            if may_take_out(int(trapped.sum()), max_trapped - n_trapped):
+            if may_take_out(int(trapped.sum()), n_start, n_trapped):
                 idx = np.flatnonzero(keep)
                 keep = keep.copy()
                 keep[idx[trapped]] = False
@@ -157,7 +156,7 @@ def protocol_soil(protocol: str, O, soil_pos, soil_r, block_pos, block_r, block_
                 record(res, trapped_removed=int(trapped.sum()))
                 _log.warning("compacted: %d soil balls trapped against fixed blocks removed "
                              "(%d in all, limit %d); porosity (ball volumes) %.4f instead of the "
-                             "target %.4f", int(trapped.sum()), n_trapped, int(max_trapped), por,
+                             "target %.4f", int(trapped.sum()), n_trapped, int(caged_limit(n_start)), por,
                              target_porosity)
         if res.converged:
             return ProtocolChoice(thr, keep, por, res.pos, scale * r, r.copy(), scale, res, runs,

@@ -19,7 +19,7 @@ from srmyade.pack.fire import SOIL, fire, net_force, overlap_forces
 from srmyade.pack.pairs import radius_index, touching_pairs, touching_pairs_between
 from srmyade.progress import get_logger, progress
 
-__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "caged_balls", "may_take_out", "overlap_stats",
+__all__ = ["RelaxResult", "relax_soil", "soil_overlaps", "caged_balls", "caged_limit", "may_take_out", "overlap_stats",
            "PAIR_TYPES", "MOVING", "TRAPPED_MAX_FRACTION"]
 
 _log = get_logger("pack")
@@ -477,19 +477,24 @@ def caged_balls(res: RelaxResult, soil_r, block_pos, block_r, *, diameter: float
     -------
     ndarray of bool (n,)
         The caged balls. Callers take them out only when there are at most
-        ``max(1, TRAPPED_MAX_FRACTION * n)`` (:func:`may_take_out`); more would hide that the
-        set does not fit.
+        :func:`caged_limit` of them (:func:`may_take_out`); more would hide that the set does
+        not fit.
     """
     ov = soil_overlaps(res.pos, soil_r, block_pos, block_r, diameter=diameter, height=height,
                        blocks_only=True)
     return ov > tol
 
 
-def may_take_out(n_caged: int, limit: float) -> bool:
-    """True when ``n_caged`` caged balls (at least one) are few enough to take out: at most
-    ``limit`` (the callers': ``max(1, TRAPPED_MAX_FRACTION * n)`` less what they already took
-    out)."""
-    return 0 < n_caged <= limit
+def caged_limit(n_set: int) -> float:
+    """Most caged balls that may be taken out of a soil set of ``n_set`` balls:
+    ``TRAPPED_MAX_FRACTION`` of it, or one ball."""
+    return max(1.0, TRAPPED_MAX_FRACTION * n_set)
+
+
+def may_take_out(n_caged: int, n_set: int, already: int = 0) -> bool:
+    """True when ``n_caged`` caged balls (at least one) are few enough to take out of a set of
+    ``n_set``: with the ``already`` taken out before, within :func:`caged_limit`."""
+    return 0 < n_caged <= caged_limit(n_set) - already
 
 
 def _escape(x, geo, own, cen, tol, rng) -> bool:

@@ -15,7 +15,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srmyade.errors import InputError
-from srmyade.pack.relax import SKIN, TRAPPED_MAX_FRACTION, RelaxResult, caged_balls, may_take_out, relax_soil
+from srmyade.pack.relax import (
+    SKIN,
+    TRAPPED_MAX_FRACTION,
+    RelaxResult,
+    caged_balls,
+    caged_limit,
+    may_take_out,
+    relax_soil,
+)
 from srmyade.pack.soil import choose_threshold
 from srmyade.progress import get_logger
 
@@ -175,7 +183,7 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
             caged = caged_balls(res, r[idx], block_pos, block_r, diameter=diameter,
                                 height=height, tol=tol)
             runs[-1]["caged"] = int(caged.sum())
-        if caged is not None and may_take_out(int(caged.sum()), max(1.0, TRAPPED_MAX_FRACTION * n)):
+        if caged is not None and may_take_out(int(caged.sum()), n):
             # as in compacted (docs/pack.md, *Caged soil balls*): balls wedged against small
             # fixed blocks stall the whole set; take them out and relax the rest from where the
             # stalled run left it; nothing takes their room (the porosity counts without them)
@@ -199,7 +207,7 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
                   res.max_overlap, res.iterations)
 
     def porosity_kept(n: int) -> float:  # of the n lowest-O_i balls less those taken out as caged
-        return porosity_of(n) + float(v_s[dropped.get(n, [])].sum()) / box_volume
+        return porosity_of(n) + float(v_s[dropped[n]].sum()) / box_volume
 
     def choice(n: int) -> ThresholdChoice:
         keep = np.zeros(len(O), bool)
@@ -208,7 +216,7 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
         if len(dropped[n]):
             _log.warning("relaxed: %d soil balls caged against fixed blocks taken out (limit %d); "
                          "porosity (ball volumes) %.4f instead of %.4f", len(dropped[n]),
-                         int(max(1.0, TRAPPED_MAX_FRACTION * n)), porosity_kept(n),
+                         int(caged_limit(n)), porosity_kept(n),
                          porosity_of(n))
         return ThresholdChoice(float(O[order[n - 1]]), keep, results[n].pos, porosity_kept(n),
                                results[n], runs, trapped_removed=len(dropped[n]))
@@ -244,7 +252,7 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
         raise PorosityUnreachable(msg, runs, None)
     fail, lowest = results[hi], porosity_kept(lo)
     n_caged = next((run_["caged"] for run_ in runs if run_["n_soil"] == hi and "caged" in run_), 0)
-    if len(dropped.get(hi, [])):
+    if len(dropped[hi]):
         why = f", even with its {n_caged} caged soil balls taken out"
     elif n_caged:
         why = (f"; {n_caged} of its soil balls stay caged against the fixed blocks, more than "
@@ -252,7 +260,7 @@ def relaxed_threshold(O, soil_pos, soil_r, block_pos, block_r, block_owner, *, b
     else:
         why = ""
     thr_lo = 100 * float(O[order[lo - 1]]) if lo else 0.0
-    caged_lo = f", {len(dropped[lo])} caged soil balls taken out" if len(dropped.get(lo, [])) else ""
+    caged_lo = f", {len(dropped[lo])} caged soil balls taken out" if len(dropped[lo]) else ""
     msg = (f"target porosity {target_porosity:.3f} cannot be reached without overlaps: soil balls "
            f"kept by Eq. 20 up to a threshold of {100 * O[order[hi - 1]]:.1f} % (porosity "
            f"{porosity_of(hi):.3f}) still overlap by {100 * fail.max_overlap:.0f} % of the smaller "
